@@ -1,7 +1,25 @@
 //! Cohort analyses from the paper (DESIGN.md §5): per-dataset records of a cohort or a
 //! study, and the summaries drawn from them — R² per method and representation, gimbal
 //! lock per segment, the body segments each robot's synergies use, and inter-subject
-//! variability of the synergy coefficients.
+//! variability of the synergy coefficients; the questionnaires of a user study
+//! ([`questionnaire`]: NASA-TLX and interface preference); building a record from a
+//! dataset and the imitation trace of a recording ([`records`]); and two groups compared
+//! with the test their design calls for ([`compare`]).
+
+pub mod compare;
+pub mod questionnaire;
+pub mod records;
+
+pub use compare::{compare_groups, holm_family, Design, GroupComparison};
+
+pub use questionnaire::{
+    preference_counts, tlx_scores, Answer, QuestionnaireRecord, Tlx, NASA_TLX, PREFERENCE,
+    TLX_COMPARISONS, TLX_SUBSCALES,
+};
+pub use records::{
+    dataset_record, imitation_trace, FittedRecord, ImitationTrace, RecordSettings,
+    DEFAULT_REDUCED_K,
+};
 
 use serde::{Deserialize, Serialize};
 

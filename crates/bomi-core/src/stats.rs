@@ -949,6 +949,24 @@ pub fn compare_conditions(x: &[f64], y: &[f64], paired: bool) -> Result<Vec<Test
     }
 }
 
+/// Holm's step-down adjustment of a family of p-values (Holm 1979), as
+/// `statsmodels.stats.multitest.multipletests(p, method="holm")`: with the p-values in
+/// ascending order p₍₁₎ ≤ … ≤ p₍ₘ₎, the adjusted p₍ᵢ₎ is max over j ≤ i of
+/// min(1, (m − j + 1) p₍ⱼ₎); returned in the input's order. NaN stays NaN and does not
+/// count in m.
+pub fn holm_adjust(p: &[f64]) -> Vec<f64> {
+    let mut order: Vec<usize> = (0..p.len()).filter(|&i| !p[i].is_nan()).collect();
+    order.sort_by(|&i, &j| p[i].total_cmp(&p[j]));
+    let m = order.len();
+    let mut out = vec![f64::NAN; p.len()];
+    let mut running = 0.0f64;
+    for (k, &i) in order.iter().enumerate() {
+        running = running.max(((m - k) as f64 * p[i]).min(1.0));
+        out[i] = running;
+    }
+    out
+}
+
 // ---------------------------------------------------------------------------------------
 // Descriptives
 // ---------------------------------------------------------------------------------------
@@ -1057,6 +1075,20 @@ pub fn describe(x: &[f64]) -> Result<Descriptives> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn holm_by_hand() {
+        // m = 3: sorted 0.01, 0.03, 0.04 → 0.03, max(0.03, 0.06) = 0.06, max(0.06, 0.04).
+        let adj = holm_adjust(&[0.04, 0.01, 0.03]);
+        let want = [0.06, 0.03, 0.06];
+        for (a, w) in adj.iter().zip(want) {
+            assert!((a - w).abs() < 1e-15, "{adj:?}");
+        }
+        assert_eq!(holm_adjust(&[0.9, 0.8]), vec![1.0, 1.0]);
+        let with_nan = holm_adjust(&[f64::NAN, 0.2]);
+        assert!(with_nan[0].is_nan() && with_nan[1] == 0.2);
+        assert!(holm_adjust(&[]).is_empty());
+    }
 
     #[test]
     fn ranks_average_ties() {

@@ -20,6 +20,8 @@
 //! * [`recording`] — session recordings in MCAP (body frames, commands, phases, events,
 //!   Foxglove transforms), written crash-safely and read back even after a crash;
 //!   `recover` rebuilds a file whose summary is missing;
+//! * [`study`] — study folders (BIDS-like: participants, sessions, recordings, mappings,
+//!   evaluations, `trials.tsv`, `questionnaires.tsv`), read back with their problems;
 //! * [`bids`] — BIDS-Motion (`*_motion.tsv`, `*_channels.tsv`, `*_motion.json`) export
 //!   and import.
 
@@ -33,4 +35,5 @@ pub mod recording;
 /// The study report (HTML with SVG figures, `summary.json`, terminal table).
 pub mod report;
 pub mod segments;
+pub mod study;
 pub mod table;
