@@ -408,13 +408,15 @@ pub struct SimulateArgs {
 #[derive(Debug, Args)]
 pub struct RunArgs {
     /// The body source: `synthetic://ID?robot=R&seed=S&rate=HZ` (a synthetic
-    /// participant) or `vmc://[ADDR]:39539` (VMC over OSC, e.g. SlimeVR).
+    /// participant), `vmc://[ADDR]:39539` (VMC over OSC, e.g. SlimeVR), or
+    /// `replay://FILE?speed=1` (a recording or motion-capture file).
     #[arg(long, value_name = "SPEC")]
     pub source: String,
     /// The interface, written by `bomi fit`.
     #[arg(long, value_name = "mapping.json")]
     pub mapping: PathBuf,
-    /// Where commands go: `stdout://`, `udp://HOST:PORT?format=json|binary`, or
+    /// Where commands go: `stdout://`, `udp://HOST:PORT?format=json|binary`,
+    /// `sim://ROBOT?task=gates|peg` (the simulator), or
     /// `mavlink://udpout:HOST:PORT?mode=manual|velocity` (a real robot: needs --arm).
     #[arg(long, value_name = "SPEC")]
     pub sink: String,
@@ -437,4 +439,30 @@ pub struct RunArgs {
     /// Length of the calibration at start, seconds (the participant at rest).
     #[arg(long, default_value_t = 1.0, value_name = "SECONDS")]
     pub calibration_s: f64,
+    /// Record the session (body frames, commands, states, phases, events) to this MCAP
+    /// file; it must not exist.
+    #[arg(long, value_name = "FILE.mcap")]
+    pub record: Option<PathBuf>,
+    /// Deadzone around the neutral command: one value for every DoF, or per DoF as
+    /// `roll=0.1,pitch=0.05` (DoF units).
+    #[arg(long, value_name = "VALUE|DOF=VALUE,…")]
+    pub deadzone: Option<String>,
+    /// Gain after the deadzone: one value, or per DoF as `roll=1.5,pitch=1`.
+    #[arg(long, value_name = "VALUE|DOF=VALUE,…")]
+    pub gain: Option<String>,
+    /// Rate limit, DoF units per second: one value, or per DoF; `off` removes it
+    /// (default: twice each DoF's range per second).
+    #[arg(long, value_name = "VALUE|DOF=VALUE,…")]
+    pub rate_limit: Option<String>,
+    /// Smooth the commands with a One-Euro filter of this minimum cutoff (Hz) and speed
+    /// coefficient β, e.g. `1.0,0.007`.
+    #[arg(long, value_name = "MINCUTOFF,BETA")]
+    pub one_euro: Option<String>,
+    /// Fail safe when no valid frame came for this long, milliseconds.
+    #[arg(long, default_value_t = 100.0, value_name = "MS")]
+    pub stale_ms: f64,
+    /// Print the live status line (input rate, latency, state, commands, dropped) on
+    /// stderr even when it is not a terminal.
+    #[arg(long)]
+    pub status: bool,
 }

@@ -10,12 +10,15 @@
 //!   the OSC 1.0 decoder the VMC source uses;
 //! * [`sink`] — where commands go (`stdout://`, `udp://`, `mavlink://`), with
 //!   [`mavlink`] the MAVLink v2 encoder;
-//! * [`recorder`] — the session log behind a bounded queue that drops and counts;
+//! * [`recorder`] — the session's MCAP recording behind a bounded queue that drops and
+//!   counts;
+//! * [`latency`] — allocation-free latency percentiles of the frame path;
 //! * [`signal`] — Ctrl-C as a flag the run loop polls.
 
 #![warn(missing_docs)]
 
 pub mod error;
+pub mod latency;
 pub mod mavlink;
 pub mod osc;
 pub mod pipeline;

@@ -192,6 +192,127 @@ impl ShaperConfig {
     }
 }
 
+/// A per-DoF parameter that [`ShaperConfig::set_per_dof`] sets from text.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DofParam {
+    /// [`DofShaping::deadzone`].
+    Deadzone,
+    /// [`DofShaping::gain`].
+    Gain,
+    /// [`DofShaping::rate_limit`] (`off` removes it).
+    RateLimit,
+}
+
+impl DofParam {
+    /// The parameter's name in messages.
+    pub fn name(self) -> &'static str {
+        match self {
+            DofParam::Deadzone => "deadzone",
+            DofParam::Gain => "gain",
+            DofParam::RateLimit => "rate limit",
+        }
+    }
+}
+
+impl ShaperConfig {
+    /// Sets `param` from `text`: one value for every DoF (`0.1`), or `dof=value` pairs
+    /// separated by commas (`roll=0.1,pitch=0.2`; the other DoFs keep theirs). For the
+    /// rate limit, `off` removes the limit. `names` are the robot's DoFs in profile
+    /// order. Errors name the DoF or the value, and leave the configuration as it was.
+    pub fn set_per_dof(&mut self, param: DofParam, text: &str, names: &[String]) -> Result<()> {
+        if names.len() != self.dofs.len() {
+            return Err(LiveError::Config(format!(
+                "{} DoF names for a shaper of {} DoFs",
+                names.len(),
+                self.dofs.len()
+            )));
+        }
+        let bad = |v: &str| {
+            LiveError::Config(format!(
+                "{}: `{v}` is not a number{}",
+                param.name(),
+                if param == DofParam::RateLimit {
+                    " or `off`"
+                } else {
+                    ""
+                }
+            ))
+        };
+        let parse = |v: &str| -> Result<Option<f64>> {
+            let v = v.trim();
+            if param == DofParam::RateLimit && v.eq_ignore_ascii_case("off") {
+                return Ok(None);
+            }
+            v.parse::<f64>().map(Some).map_err(|_| bad(v))
+        };
+        let mut next = self.clone();
+        let mut set = |j: usize, v: Option<f64>| -> Result<()> {
+            let d = &mut next.dofs[j];
+            match (param, v) {
+                (DofParam::Deadzone, Some(v)) => d.deadzone = v,
+                (DofParam::Gain, Some(v)) => d.gain = v,
+                (DofParam::RateLimit, v) => d.rate_limit = v,
+                (_, None) => return Err(bad("off")),
+            }
+            Ok(())
+        };
+        if !text.contains('=') {
+            let v = parse(text)?;
+            for j in 0..names.len() {
+                set(j, v)?;
+            }
+        } else {
+            for pair in text.split(',') {
+                let (name, v) = pair.split_once('=').ok_or_else(|| {
+                    LiveError::Config(format!(
+                        "{}: `{pair}` is not `dof=value` (e.g. `{}=0.1`)",
+                        param.name(),
+                        names.first().map_or("roll", |n| n.as_str())
+                    ))
+                })?;
+                let name = name.trim();
+                let j = names.iter().position(|n| n == name).ok_or_else(|| {
+                    LiveError::Config(format!(
+                        "{}: the robot has no DoF `{name}` (its DoFs: {})",
+                        param.name(),
+                        names.join(", ")
+                    ))
+                })?;
+                set(j, parse(v)?)?;
+            }
+        }
+        next.validate(names.len())?;
+        *self = next;
+        Ok(())
+    }
+}
+
+impl OneEuroConfig {
+    /// Parses `MIN_CUTOFF,BETA` (Hz, Hz per unit/s), the derivative cutoff at its
+    /// default; errors say what is expected.
+    pub fn parse(text: &str) -> Result<OneEuroConfig> {
+        let bad = || {
+            LiveError::Config(format!(
+                "One-Euro filter: expected `MIN_CUTOFF,BETA` (e.g. `1.0,0.007`), got `{text}`"
+            ))
+        };
+        let (a, b) = text.split_once(',').ok_or_else(bad)?;
+        let c = OneEuroConfig {
+            min_cutoff: a.trim().parse().map_err(|_| bad())?,
+            beta: b.trim().parse().map_err(|_| bad())?,
+            ..OneEuroConfig::default()
+        };
+        let probe = ShaperConfig {
+            dofs: Vec::new(),
+            one_euro: Some(c),
+            stale_timeout: DEFAULT_STALE_TIMEOUT,
+            recovery_hold: DEFAULT_RECOVERY_HOLD,
+        };
+        probe.validate(0)?;
+        Ok(c)
+    }
+}
+
 /// Why the shaper is in failsafe.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum FailsafeReason {
@@ -409,6 +530,12 @@ impl Shaper {
     /// The counters.
     pub fn stats(&self) -> ShaperStats {
         self.stats
+    }
+
+    /// The time after which the failsafe engages unless a valid command comes: the last
+    /// valid command's time plus the stale timeout (`None` before the first one).
+    pub fn stale_deadline(&self) -> Option<f64> {
+        self.last_fresh.map(|t| t + self.config.stale_timeout)
     }
 
     /// Whether a neutral pose is set.
@@ -967,5 +1094,45 @@ mod tests {
         c.dofs[0].rate_limit = Some(f64::INFINITY);
         assert!(Shaper::new(&p, c).is_err());
         assert!(Shaper::new(&p, ShaperConfig::for_profile(&p)).is_ok());
+    }
+
+    #[test]
+    fn per_dof_parameters_from_text() {
+        let p = profile();
+        let names = p.dof_names();
+        let mut c = ShaperConfig::for_profile(&p);
+        c.set_per_dof(DofParam::Deadzone, "0.1", &names).unwrap();
+        assert!(c.dofs.iter().all(|d| d.deadzone == 0.1));
+        let pair = format!("{}=2.5", names[1]);
+        c.set_per_dof(DofParam::Gain, &pair, &names).unwrap();
+        assert_eq!((c.dofs[0].gain, c.dofs[1].gain), (1.0, 2.5));
+        c.set_per_dof(DofParam::RateLimit, "off", &names).unwrap();
+        assert!(c.dofs.iter().all(|d| d.rate_limit.is_none()));
+        for (param, text, needle) in [
+            (DofParam::Gain, "fast", "not a number"),
+            (DofParam::Gain, "off", "not a number"),
+            (DofParam::Deadzone, "-1", "deadzone must be"),
+            (DofParam::Deadzone, "tail=0.1", "no DoF `tail`"),
+            (DofParam::RateLimit, "0", "rate limit must be"),
+        ] {
+            let e = c.set_per_dof(param, text, &names).unwrap_err().to_string();
+            assert!(e.contains(needle), "{text}: {e}");
+        }
+        let f = OneEuroConfig::parse("1.5, 0.01").unwrap();
+        assert_eq!((f.min_cutoff, f.beta, f.d_cutoff), (1.5, 0.01, 1.0));
+        for bad in ["1.5", "a,b", "0,0.1", "1,-1"] {
+            assert!(OneEuroConfig::parse(bad).is_err(), "{bad}");
+        }
+    }
+
+    #[test]
+    fn the_stale_deadline_follows_the_last_valid_command() {
+        let mut s = armed(plain(), &[0.0, 0.0]);
+        let t = s.stale_deadline().unwrap();
+        let mut out = [0.0; 2];
+        s.step(t - 0.05, Some(&[0.0, 0.0]), &mut out);
+        assert!(
+            (s.stale_deadline().unwrap() - (t - 0.05 + s.config().stale_timeout)).abs() < 1e-12
+        );
     }
 }

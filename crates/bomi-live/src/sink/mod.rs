@@ -1,5 +1,6 @@
 //! Where commands go. Each sink is named by a URL-like spec (DESIGN.md §8):
 //!
+//! * `sim://ROBOT[?task=gates|peg&course=FILE]` — the simulator and a task ([`sim`]);
 //! * `stdout://` — JSON lines on standard output ([`stdout`]);
 //! * `udp://HOST:PORT[?format=json|binary]` — one datagram per command ([`udp`]);
 //! * `mavlink://udpout:HOST:PORT[?mode=manual|velocity&…]` — MAVLink v2 to PX4 or
@@ -10,6 +11,7 @@
 //! behind the shaper's own.
 
 pub mod mavlink;
+pub mod sim;
 pub mod stdout;
 pub mod udp;
 
@@ -44,6 +46,17 @@ pub trait Sink: Send {
 
     /// One line saying what this sink is.
     fn describe(&self) -> String;
+
+    /// Whether the sink is done (a simulated task finished or out of time); the session
+    /// then ends.
+    fn finished(&self) -> bool {
+        false
+    }
+
+    /// The task's metrics so far, for a sink that runs a task (the simulator).
+    fn task_metrics(&self) -> Option<bomi_sim::task::TaskMetrics> {
+        None
+    }
 }
 
 /// Opens the sink named by `spec` for `profile`.
@@ -53,7 +66,8 @@ pub fn open(spec: &str, profile: &RobotProfile) -> Result<Box<dyn Sink>> {
         "stdout" => Ok(Box::new(stdout::StdoutSink::from_spec(&s)?)),
         "udp" => Ok(Box::new(udp::UdpSink::from_spec(&s)?)),
         "mavlink" => Ok(Box::new(mavlink::MavlinkSink::from_spec(&s, profile)?)),
-        "sim" | "ros2" | "crazyflie" => Err(s.error(format!(
+        "sim" => Ok(Box::new(sim::SimSink::from_spec(&s, profile)?)),
+        "ros2" | "crazyflie" => Err(s.error(format!(
             "the {}:// sink is not implemented yet (available: stdout://, udp://, mavlink://)",
             s.scheme
         ))),

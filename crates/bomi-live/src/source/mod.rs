@@ -3,11 +3,14 @@
 //! * `synthetic://ID?robot=R&seed=S&rate=HZ&script=protocol|rest&realtime=true|false` —
 //!   synthetic participant `ID` of cohort `seed` ([`synthetic`]);
 //! * `vmc://[ADDR]:PORT[?multicast=GROUP&iface=IP&bone_timeout_ms=MS]` — the VMC
-//!   protocol over OSC/UDP, default `0.0.0.0:39539` ([`vmc`]).
+//!   protocol over OSC/UDP, default `0.0.0.0:39539` ([`vmc`]);
+//! * `replay://FILE[?speed=1&loop=false&segments=MAP.toml]` — a recording or a
+//!   motion-capture file, in real time or faster ([`replay`]).
 //!
 //! Occluded or missing segments are `None` in the frame, never zero-filled. Malformed
 //! packets are counted in [`SourceStats`] and dropped.
 
+pub mod replay;
 pub mod synthetic;
 pub mod vmc;
 
@@ -59,6 +62,18 @@ pub trait Source: Send {
 
     /// One line saying what this source is (for status output).
     fn describe(&self) -> String;
+
+    /// Whether the source has nothing more to give (a replay at its end); the session
+    /// then ends. Live sources never finish.
+    fn finished(&self) -> bool {
+        false
+    }
+
+    /// The protocol phase (`rest`, `<dof>+`, `<dof>-`) and repetition the last frame
+    /// belongs to, for a source that follows a protocol (a replayed recording).
+    fn phase(&self) -> Option<(&str, u32)> {
+        None
+    }
 }
 
 /// Opens the source named by `spec`.
@@ -67,7 +82,8 @@ pub fn open(spec: &str) -> Result<Box<dyn Source>> {
     match s.scheme.as_str() {
         "synthetic" => Ok(Box::new(synthetic::SyntheticSource::from_spec(&s)?)),
         "vmc" => Ok(Box::new(vmc::VmcSource::from_spec(&s)?)),
-        "natnet" | "vrpn" | "ros2" | "replay" => Err(s.error(format!(
+        "replay" => Ok(Box::new(replay::ReplaySource::from_spec(&s)?)),
+        "natnet" | "vrpn" | "ros2" => Err(s.error(format!(
             "the {}:// source is not implemented yet (available: synthetic://, vmc://)",
             s.scheme
         ))),
