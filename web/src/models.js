@@ -1,0 +1,184 @@
+// The robots, the course and the ground as three.js objects, built in bomi's frame
+// (x forward, y left, z up, metres). The caller puts them in a group that turns z-up
+// into three's y-up.
+import * as THREE from 'three';
+
+const mat = (color, extra = {}) => new THREE.MeshStandardMaterial({ color, roughness: 0.7, metalness: 0.1, ...extra });
+
+/** Rotates `obj` so that its local `from` axis points along `to` (bomi vectors). */
+function align(obj, from, to) {
+  const t = new THREE.Vector3(...to).normalize();
+  obj.quaternion.setFromUnitVectors(new THREE.Vector3(...from).normalize(), t);
+}
+
+export function quadrotor() {
+  const g = new THREE.Group();
+  const body = new THREE.Mesh(new THREE.BoxGeometry(0.28, 0.28, 0.08), mat(0x30343c));
+  g.add(body);
+  for (const [x, y] of [[1, 1], [1, -1], [-1, 1], [-1, -1]]) {
+    const arm = new THREE.Mesh(new THREE.BoxGeometry(0.34, 0.03, 0.02), mat(0x50555f));
+    arm.position.set(0.12 * x, 0.12 * y, 0);
+    arm.rotation.z = Math.atan2(y, x);
+    g.add(arm);
+    const rotor = new THREE.Mesh(new THREE.CylinderGeometry(0.11, 0.11, 0.01, 20), mat(x > 0 ? 0xe0572a : 0x8a93a6, { transparent: true, opacity: 0.8 }));
+    rotor.rotation.x = Math.PI / 2;
+    rotor.position.set(0.24 * x, 0.24 * y, 0.05);
+    g.add(rotor);
+  }
+  return g;
+}
+
+export function fixedWing() {
+  const g = new THREE.Group();
+  const fuselage = new THREE.Mesh(new THREE.CylinderGeometry(0.07, 0.05, 1.2, 12), mat(0xe8e8ec));
+  fuselage.rotation.z = Math.PI / 2;
+  g.add(fuselage);
+  const nose = new THREE.Mesh(new THREE.ConeGeometry(0.07, 0.2, 12), mat(0xe0572a));
+  nose.rotation.z = -Math.PI / 2;
+  nose.position.x = 0.7;
+  g.add(nose);
+  const wing = new THREE.Mesh(new THREE.BoxGeometry(0.25, 1.7, 0.025), mat(0x2d6cdf));
+  wing.position.x = 0.1;
+  g.add(wing);
+  const tail = new THREE.Mesh(new THREE.BoxGeometry(0.15, 0.6, 0.02), mat(0x2d6cdf));
+  tail.position.x = -0.52;
+  g.add(tail);
+  const fin = new THREE.Mesh(new THREE.BoxGeometry(0.16, 0.02, 0.22), mat(0xe0572a));
+  fin.position.set(-0.53, 0, 0.11);
+  g.add(fin);
+  return g;
+}
+
+/** The arm: links between the joint origins the server sends, and the peg at the tip. */
+export class Arm {
+  constructor() {
+    this.group = new THREE.Group();
+    this.links = [];
+    this.joints = [];
+    const base = new THREE.Mesh(new THREE.CylinderGeometry(0.16, 0.2, 0.1, 24), mat(0x50555f));
+    base.rotation.x = Math.PI / 2;
+    base.position.z = 0.05;
+    this.group.add(base);
+    this.peg = new THREE.Mesh(new THREE.CylinderGeometry(0.008, 0.008, 1, 12), mat(0xc99a14));
+    this.group.add(this.peg);
+  }
+
+  /** Places the links along `points` (joint origins, then the tip). */
+  update(points) {
+    const n = points.length - 1;
+    while (this.links.length < n) {
+      const link = new THREE.Mesh(new THREE.CylinderGeometry(0.045, 0.045, 1, 16), mat(0xf0a020));
+      const joint = new THREE.Mesh(new THREE.SphereGeometry(0.06, 16, 12), mat(0x30343c));
+      this.links.push(link);
+      this.joints.push(joint);
+      this.group.add(link, joint);
+    }
+    for (let i = 0; i < n; i++) {
+      const a = new THREE.Vector3(...points[i]);
+      const b = new THREE.Vector3(...points[i + 1]);
+      const last = i === n - 1;
+      const mesh = last ? this.peg : this.links[i];
+      this.links[i].visible = !last;
+      const len = a.distanceTo(b);
+      mesh.visible = len > 1e-6;
+      mesh.position.copy(a).add(b).multiplyScalar(0.5);
+      mesh.scale.set(1, Math.max(len, 1e-6), 1);
+      if (len > 1e-6) mesh.quaternion.setFromUnitVectors(new THREE.Vector3(0, 1, 0), b.clone().sub(a).normalize());
+      this.joints[i].position.copy(a);
+      this.joints[i].visible = len > 1e-6 || i === 0;
+    }
+  }
+}
+
+/** Rolling terrain around the course, below its lowest gate. */
+export function terrain(centre, size) {
+  const seg = 96;
+  const geo = new THREE.PlaneGeometry(size, size, seg, seg);
+  const pos = geo.attributes.position;
+  const colours = [];
+  const low = new THREE.Color(0x4f7d3a);
+  const high = new THREE.Color(0x9c8a5a);
+  for (let i = 0; i < pos.count; i++) {
+    const x = pos.getX(i) + centre[0];
+    const y = pos.getY(i) + centre[1];
+    const h = 3 * Math.sin(x / 37) * Math.cos(y / 29) + 1.5 * Math.sin((x + y) / 13) + 0.6 * Math.cos(x / 7.3 - y / 5.1);
+    const edge = Math.min(1, Math.hypot(pos.getX(i), pos.getY(i)) / (size / 2));
+    pos.setZ(i, h + 25 * edge * edge);
+    const c = low.clone().lerp(high, Math.min(1, Math.max(0, (h + 4) / 9 + edge * 0.6)));
+    colours.push(c.r, c.g, c.b);
+  }
+  geo.setAttribute('color', new THREE.Float32BufferAttribute(colours, 3));
+  geo.computeVertexNormals();
+  const mesh = new THREE.Mesh(geo, new THREE.MeshStandardMaterial({ vertexColors: true, roughness: 1 }));
+  mesh.position.set(centre[0], centre[1], 0);
+  return mesh;
+}
+
+/** The gates: rings facing their normal, on posts down to the ground. */
+export function gates(course, ground) {
+  const g = new THREE.Group();
+  const rings = [];
+  for (const gate of course.gate) {
+    const r = gate.radius;
+    const ring = new THREE.Mesh(new THREE.TorusGeometry(r, Math.max(0.05, r * 0.07), 10, 40), mat(0xff8c1a, { emissive: 0x331800 }));
+    ring.position.set(...gate.center);
+    align(ring, [0, 0, 1], gate.normal);
+    g.add(ring);
+    rings.push(ring);
+    const postLen = gate.center[2] - r - ground;
+    if (postLen > 0) {
+      const post = new THREE.Mesh(new THREE.CylinderGeometry(0.06, 0.06, postLen, 8), mat(0x777777));
+      post.rotation.x = Math.PI / 2;
+      post.position.set(gate.center[0], gate.center[1], ground + postLen / 2);
+      g.add(post);
+    }
+  }
+  return { group: g, rings };
+}
+
+/** The peg-in-hole board: a block per hole with the hole's mouth marked. */
+export function holes(course) {
+  const g = new THREE.Group();
+  const marks = [];
+  for (const hole of course.hole) {
+    const axis = new THREE.Vector3(...hole.axis).normalize();
+    const block = new THREE.Mesh(new THREE.BoxGeometry(0.12, 0.12, 0.12), mat(0x8a6a45));
+    const mouth = new THREE.Vector3(...hole.position);
+    block.position.copy(mouth).addScaledVector(axis, 0.06);
+    align(block, [0, 0, 1], hole.axis);
+    g.add(block);
+    const mark = new THREE.Mesh(new THREE.TorusGeometry(0.02, 0.006, 8, 24), mat(0x1e8e3e, { emissive: 0x0a3010 }));
+    mark.position.copy(mouth);
+    align(mark, [0, 0, 1], hole.axis);
+    g.add(mark);
+    marks.push(mark);
+  }
+  const floor = new THREE.Mesh(new THREE.PlaneGeometry(6, 6), mat(0xb8bcc6));
+  g.add(floor);
+  const grid = new THREE.GridHelper(6, 24, 0x888888, 0xa0a4ae);
+  grid.rotation.x = Math.PI / 2;
+  grid.position.z = 0.001;
+  g.add(grid);
+  return { group: g, marks };
+}
+
+/** Body-frame direction of a manoeuvre of DoF `name` with `sign`, and its words. */
+export function manoeuvre(name, sign) {
+  const s = sign >= 0 ? 1 : -1;
+  const table = {
+    forward: [[1, 0, 0], s > 0 ? 'forward' : 'backward'],
+    lateral: [[0, 1, 0], s > 0 ? 'left' : 'right'],
+    vertical: [[0, 0, 1], s > 0 ? 'up' : 'down'],
+    yaw_rate: [[0, 1, 0], s > 0 ? 'turn left' : 'turn right'],
+    roll: [[0, -1, 0.4], s > 0 ? 'bank right' : 'bank left'],
+    pitch: [[0.3, 0, -1], s > 0 ? 'nose down' : 'nose up'],
+    speed: [[1, 0, 0], s > 0 ? 'faster' : 'slower'],
+    x: [[1, 0, 0], s > 0 ? 'forward' : 'back'],
+    y: [[0, 1, 0], s > 0 ? 'left' : 'right'],
+    z: [[0, 0, 1], s > 0 ? 'up' : 'down'],
+    roll_rate: [[0, -1, 0], s > 0 ? 'roll' : 'roll back'],
+    pitch_rate: [[0, 0, -1], s > 0 ? 'pitch' : 'pitch back'],
+  };
+  const [dir, words] = table[name] || [[1, 0, 0], name];
+  return { dir: dir.map((v) => v * s), words };
+}
