@@ -16,6 +16,7 @@
 //! | `pcr` | principal-component regression with d components |
 //! | `ranked` | the feature-ranked latent regression of Macchini et al., RA-L 2020 |
 
+mod accumulate;
 mod lasso;
 mod linear;
 mod pcr;

@@ -4,6 +4,7 @@
 //! from them, which is what makes fitting and cross-validation fast: a fold's training
 //! moments are the total minus the fold's.
 
+use super::accumulate::grouped_moments;
 use crate::dataset::Dataset;
 use crate::eval::{fold_assignment, CvScheme};
 use crate::linalg::{solve_psd_min_norm, Mat, Moments};
@@ -98,48 +99,18 @@ pub(crate) struct Summary {
     groups: Vec<Moments>,
 }
 
-/// Rows of z accumulated at a time: a rank-8 update keeps each scatter row in registers
-/// for eight samples instead of one.
-const BATCH: usize = 8;
-
 impl Summary {
     /// One pass over `ds`, with `fold[i]` the fold of sample i (all 0 for no folds).
     pub fn of(ds: &Dataset, fold: &[usize], folds: usize) -> Summary {
         let p = ds.n_features();
         let d = ds.n_dofs();
-        let q = p + d;
-        let mut shift = Vec::with_capacity(q);
+        let mut shift = Vec::with_capacity(p + d);
         shift.extend_from_slice(ds.x_row(0));
         shift.extend_from_slice(ds.u_row(0));
-        let mut groups = vec![Moments::new(q); folds * (d + 1)];
-        let mut pending: Vec<Vec<usize>> = vec![Vec::with_capacity(BATCH); groups.len()];
-        let mut buf = vec![0.0; BATCH * q];
-        let fill = |rows: &[usize], buf: &mut [f64]| {
-            for (k, &i) in rows.iter().enumerate() {
-                let dz = &mut buf[k * q..(k + 1) * q];
-                for ((o, &v), &s) in dz[..p].iter_mut().zip(ds.x_row(i)).zip(&shift[..p]) {
-                    *o = v - s;
-                }
-                for ((o, &v), &s) in dz[p..].iter_mut().zip(ds.u_row(i)).zip(&shift[p..]) {
-                    *o = v - s;
-                }
-            }
-        };
-        for (i, ph) in ds.phases().iter().enumerate() {
-            let g = fold[i] * (d + 1) + ph.dof().unwrap_or(d);
-            pending[g].push(i);
-            if pending[g].len() == BATCH {
-                fill(&pending[g], &mut buf);
-                add_batch(&mut groups[g], &buf, q);
-                pending[g].clear();
-            }
-        }
-        for (g, rows) in pending.iter().enumerate() {
-            for &i in rows {
-                fill(&[i], &mut buf);
-                groups[g].add_shifted(&buf[..q]);
-            }
-        }
+        let phases = ds.phases();
+        let groups = grouped_moments(ds, &shift, folds * (d + 1), |i| {
+            fold[i] * (d + 1) + phases[i].dof().unwrap_or(d)
+        });
         Summary {
             p,
             d,
@@ -161,45 +132,6 @@ impl Summary {
             }
         }
         m
-    }
-}
-
-/// Adds BATCH shifted rows (row-major in `buf`) to `m`, with AVX2 where the processor
-/// has it. Both paths perform the same operations in the same order, so the result is
-/// bit-identical either way.
-fn add_batch(m: &mut Moments, buf: &[f64], q: usize) {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the processor supports AVX2, checked just above.
-        unsafe { add_batch_avx2(m, buf, q) };
-        return;
-    }
-    add_batch_portable(m, buf, q);
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn add_batch_avx2(m: &mut Moments, buf: &[f64], q: usize) {
-    add_batch_portable(m, buf, q);
-}
-
-#[inline(always)]
-fn add_batch_portable(m: &mut Moments, buf: &[f64], q: usize) {
-    m.n += BATCH;
-    let rows: [&[f64]; BATCH] = std::array::from_fn(|b| &buf[b * q..(b + 1) * q]);
-    for i in 0..q {
-        let a: [f64; BATCH] = std::array::from_fn(|b| rows[b][i]);
-        m.sum[i] += a.iter().sum::<f64>();
-        let tail = m.scatter_row_tail(i);
-        let len = tail.len();
-        let r: [&[f64]; BATCH] = std::array::from_fn(|b| &rows[b][i..i + len]);
-        for k in 0..len {
-            let mut acc = 0.0;
-            for b in 0..BATCH {
-                acc += a[b] * r[b][k];
-            }
-            tail[k] += acc;
-        }
     }
 }
 
@@ -366,36 +298,4 @@ pub(crate) fn regress_on_latents(t: &Mat, b: &Blocks) -> Mat {
     let szz = t.matmul(&b.xx).matmul(&t.transpose());
     let szu = t.matmul(&b.xu);
     solve_psd_min_norm(&szz, &szu).transpose().matmul(t)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::rng::Rng;
-
-    /// The dispatched kernel (AVX2 where the processor has it) and the portable one give
-    /// bit-identical moments, and both equal the one-row update to rounding.
-    #[test]
-    fn batch_kernels_agree() {
-        let q = 23;
-        let mut rng = Rng::new(3);
-        let buf: Vec<f64> = (0..BATCH * q).map(|_| rng.normal()).collect();
-        let (mut fast, mut portable, mut single) =
-            (Moments::new(q), Moments::new(q), Moments::new(q));
-        add_batch(&mut fast, &buf, q);
-        add_batch_portable(&mut portable, &buf, q);
-        for row in buf.chunks_exact(q) {
-            single.add_shifted(row);
-        }
-        assert_eq!(fast, portable);
-        assert_eq!(fast.n, single.n);
-        for (a, b) in fast
-            .scatter
-            .as_slice()
-            .iter()
-            .zip(single.scatter.as_slice())
-        {
-            assert!((a - b).abs() <= 1e-12 * (1.0 + b.abs()), "{a} vs {b}");
-        }
-    }
 }
