@@ -63,6 +63,9 @@ pub enum Command {
     /// Teleoperate live: a motion-capture source through a mapping and the safety
     /// shaper to a robot sink (commands reach a real robot only with --arm).
     Run(RunArgs),
+    /// Serve the studio: an operator console and a participant display in the browser
+    /// (imitation, fitting and teleoperation trials).
+    Studio(crate::cmd::studio::StudioArgs),
 }
 
 /// Which robot: a built-in name or a TOML profile file.

@@ -40,6 +40,7 @@ fn main() {
         args::Command::Apply(a) => cmd::apply::run(a),
         args::Command::Simulate(a) => cmd::simulate::run(a),
         args::Command::Run(a) => cmd::run::run(a),
+        args::Command::Studio(a) => cmd::studio::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

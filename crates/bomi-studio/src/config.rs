@@ -65,9 +65,10 @@ pub fn random_token() -> Result<String, StudioError> {
     Ok(bytes.iter().map(|b| format!("{b:02x}")).collect())
 }
 
-/// The URL to open for a studio bound at `addr` with `token`: an unspecified address
-/// (`0.0.0.0`, `::`) is shown as this machine's loopback, which reaches it too.
-pub fn url_for(addr: SocketAddr, token: Option<&str>) -> String {
+/// The URL of `page` (`""` for the console, `participant`) of a studio bound at `addr`
+/// with `token`: an unspecified address (`0.0.0.0`, `::`) is shown as this machine's
+/// loopback, which reaches it too.
+pub fn url_for(addr: SocketAddr, token: Option<&str>, page: &str) -> String {
     let host = match addr.ip() {
         ip if ip.is_unspecified() && ip.is_ipv4() => "127.0.0.1".to_string(),
         ip if ip.is_unspecified() => "[::1]".to_string(),
@@ -75,8 +76,8 @@ pub fn url_for(addr: SocketAddr, token: Option<&str>) -> String {
         std::net::IpAddr::V4(ip) => ip.to_string(),
     };
     match token {
-        Some(t) => format!("http://{host}:{}/?token={t}", addr.port()),
-        None => format!("http://{host}:{}/", addr.port()),
+        Some(t) => format!("http://{host}:{}/{page}?token={t}", addr.port()),
+        None => format!("http://{host}:{}/{page}", addr.port()),
     }
 }
 

@@ -67,9 +67,18 @@ impl Studio {
             .map_err(|e| StudioError::io("reading the bound address", e))
     }
 
-    /// The URL to open (with the token, when there is one).
+    /// The console's URL (with the token, when there is one).
     pub fn url(&self) -> Result<String, StudioError> {
-        Ok(url_for(self.local_addr()?, self.token.as_deref()))
+        Ok(url_for(self.local_addr()?, self.token.as_deref(), ""))
+    }
+
+    /// The participant display's URL (with the token, when there is one).
+    pub fn participant_url(&self) -> Result<String, StudioError> {
+        Ok(url_for(
+            self.local_addr()?,
+            self.token.as_deref(),
+            "participant",
+        ))
     }
 
     /// Serves until `shutdown` completes, then ends the session safely.
@@ -95,11 +104,11 @@ impl Studio {
     }
 }
 
-/// Runs a studio until Ctrl-C, on a runtime of its own; `ready` is called with the URL
-/// once it listens.
+/// Runs a studio until Ctrl-C, on a runtime of its own; `ready` is called once it
+/// listens (to print its URLs).
 pub fn serve_until_ctrl_c(
     config: StudioConfig,
-    ready: impl FnOnce(&str),
+    ready: impl FnOnce(&Studio) -> Result<(), StudioError>,
 ) -> Result<(), StudioError> {
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
@@ -108,7 +117,7 @@ pub fn serve_until_ctrl_c(
         .map_err(|e| StudioError::io("starting the async runtime", e))?;
     runtime.block_on(async move {
         let studio = Studio::bind(config).await?;
-        ready(&studio.url()?);
+        ready(&studio)?;
         studio
             .run(async {
                 let _ = tokio::signal::ctrl_c().await;

@@ -12,6 +12,7 @@ pub mod recover;
 pub mod robots;
 pub mod run;
 pub mod simulate;
+pub mod studio;
 pub mod synth;
 
 use std::path::Path;
