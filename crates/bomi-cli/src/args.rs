@@ -66,6 +66,10 @@ pub enum Command {
     /// Serve the studio: an operator console and a participant display in the browser
     /// (imitation, fitting and teleoperation trials).
     Studio(crate::cmd::studio::StudioArgs),
+    /// Manage a study folder: participants, sessions, questionnaires; check it.
+    Study(crate::cmd::study::StudyArgs),
+    /// Write a study folder's report: HTML with SVG figures and their statistics.
+    Report(crate::cmd::report::ReportArgs),
 }
 
 /// Which robot: a built-in name or a TOML profile file.
@@ -145,6 +149,13 @@ pub struct DemoArgs {
     /// Skip the closed-loop trials (figure 7): datasets, scores and synergies only.
     #[arg(long)]
     pub no_trials: bool,
+    /// The study folder the cohort is written to (default: `study` inside --out).
+    #[arg(long, value_name = "DIR")]
+    pub study: Option<PathBuf>,
+    /// Store the recordings (MCAP, about 12 MB each) of this many participants in the
+    /// study; the others keep only their evaluations and mappings.
+    #[arg(long, default_value_t = 1, value_name = "N")]
+    pub recordings: u32,
 }
 
 /// Arguments of `bomi synth`.
@@ -171,9 +182,12 @@ pub struct SynthArgs {
     /// The feature table to write (.tsv or .csv). Beside it: `<stem>_poses.<ext>` (the
     /// raw rigid-body poses) and `<stem>_truth.json` (the participant's ground truth).
     /// With `.mcap`, a recording (frames, commands, phases, metadata) instead of the
-    /// table and poses.
-    #[arg(long, value_name = "FILE")]
-    pub out: PathBuf,
+    /// table and poses. Optional with --study.
+    #[arg(long, value_name = "FILE", required_unless_present = "study")]
+    pub out: Option<PathBuf>,
+    /// Also (or only) write the recording into a study, as participant `sub-<ID>`.
+    #[command(flatten)]
+    pub target: crate::cmd::study::StudyTarget,
 }
 
 /// Arguments of `bomi import`.
@@ -204,12 +218,16 @@ pub struct ImportArgs {
     /// A robot profile in TOML.
     #[arg(long, value_name = "FILE.toml")]
     pub robot_file: Option<PathBuf>,
-    /// Participant id or label stored in the recording.
+    /// Participant id or label stored in the recording (required with --study:
+    /// `sub-01` or `01`).
     #[arg(long)]
     pub participant: Option<String>,
-    /// The recording to write (.mcap).
-    #[arg(long, value_name = "rec.mcap")]
-    pub out: PathBuf,
+    /// The recording to write (.mcap). Optional with --study.
+    #[arg(long, value_name = "rec.mcap", required_unless_present = "study")]
+    pub out: Option<PathBuf>,
+    /// Also (or only) write the recording into a study, in the participant's session.
+    #[command(flatten)]
+    pub target: crate::cmd::study::StudyTarget,
 }
 
 /// Arguments of `bomi inspect`.
@@ -405,6 +423,10 @@ pub struct SimulateArgs {
     /// commands, target) to this table (.tsv or .csv).
     #[arg(long, value_name = "FILE.tsv")]
     pub trajectory: Option<PathBuf>,
+    /// Append every trial to this study's trials.tsv, as participant `sub-<ID>` (runs
+    /// numbered on), condition the mapping's method (or `remote`, `ideal`).
+    #[command(flatten)]
+    pub target: crate::cmd::study::StudyTarget,
 }
 
 /// Arguments of `bomi run`.

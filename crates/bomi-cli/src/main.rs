@@ -41,6 +41,8 @@ fn main() {
         args::Command::Simulate(a) => cmd::simulate::run(a),
         args::Command::Run(a) => cmd::run::run(a),
         args::Command::Studio(a) => cmd::studio::run(a),
+        args::Command::Study(a) => cmd::study::run(a),
+        args::Command::Report(a) => cmd::report::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

@@ -53,15 +53,19 @@
 
 mod figures;
 mod html;
+mod statistics;
+mod study_figures;
 mod summary;
 
 use std::path::{Path, PathBuf};
 
 use bomi_core::analysis::{
-    gimbal_counts, method_scores, select, trial_scores, DatasetRecord, MethodScore, TrialRecord,
-    TrialScore,
+    gimbal_counts, method_scores, select, trial_scores, DatasetRecord, ImitationTrace, MethodScore,
+    QuestionnaireRecord, TrialRecord, TrialScore,
 };
 use thiserror::Error;
+
+use crate::study::{Problem, StudyData};
 
 pub use summary::summary_table;
 
@@ -81,6 +85,66 @@ pub struct ReportInput<'a> {
     pub settings: Vec<(String, String)>,
     /// Free-text notes, one paragraph each, shown at the end of the report.
     pub notes: Vec<String>,
+    /// What a study folder adds (runs, questionnaires, the imitation trace, problems).
+    pub study: StudyParts<'a>,
+}
+
+/// What a study folder adds to a report ([`ReportInput::study`]); all empty by default.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct StudyParts<'a> {
+    /// The run (1-based) of each of [`ReportInput::trials`], in the same order; empty
+    /// when every trial is a first run.
+    pub runs: &'a [u32],
+    /// The questionnaire answers (NASA-TLX, preferences; figure 9).
+    pub questionnaires: &'a [QuestionnaireRecord],
+    /// The commands and body variables of one recording (figure 8).
+    pub imitation: Option<&'a ImitationTrace>,
+    /// The study's problems, listed in the report's "Problems" section.
+    pub problems: &'a [Problem],
+    /// Whether the report is of a study folder: its "Problems" section is shown even when
+    /// there are none.
+    pub from_study: bool,
+}
+
+/// The title, subtitle, settings and notes of a study's report ([`write_study_report`]).
+#[derive(Debug, Clone, Default)]
+pub struct ReportText {
+    /// See [`ReportInput::title`].
+    pub title: String,
+    /// See [`ReportInput::subtitle`].
+    pub subtitle: String,
+    /// See [`ReportInput::settings`].
+    pub settings: Vec<(String, String)>,
+    /// See [`ReportInput::notes`].
+    pub notes: Vec<String>,
+}
+
+/// Writes the report of a study read back with [`StudyData::load`] (see
+/// [`write_report`]): its records, trials with their runs, questionnaires, imitation trace
+/// and problems.
+pub fn write_study_report(
+    dir: &Path,
+    data: &StudyData,
+    text: ReportText,
+) -> Result<ReportFiles, ReportError> {
+    let trials: Vec<TrialRecord> = data.trials.iter().map(|t| t.trial.clone()).collect();
+    let runs: Vec<u32> = data.trials.iter().map(|t| t.run).collect();
+    let input = ReportInput {
+        title: text.title,
+        subtitle: text.subtitle,
+        records: &data.records,
+        trials: &trials,
+        settings: text.settings,
+        notes: text.notes,
+        study: StudyParts {
+            runs: &runs,
+            questionnaires: &data.questionnaires,
+            imitation: data.imitation.as_ref(),
+            problems: &data.problems,
+            from_study: true,
+        },
+    };
+    write_report(dir, &input)
 }
 
 /// One figure that [`write_report`] wrote.
@@ -161,20 +225,14 @@ pub fn write_report(dir: &Path, input: &ReportInput) -> Result<ReportFiles, Repo
         action: "create the folder",
         source,
     })?;
-    let view = View::new(input.records, input.trials);
-    let figures = if view.is_empty() {
-        vec![]
-    } else {
-        let mut f = figures::all(&view)?;
-        f.extend(figures::trial_figure(&view)?);
-        f
-    };
+    let view = View::new(input.records, input.trials).with_study(&input.study);
+    let figures = figures::all(&view)?;
     let mut written = Vec::with_capacity(figures.len());
-    for (i, f) in figures.iter().enumerate() {
+    for f in &figures {
         let path = dir.join(f.file);
         write(&path, f.svg.as_bytes())?;
         written.push(FigureFile {
-            number: i + 1,
+            number: f.number,
             path,
             title: f.title.clone(),
             caption: f.caption.clone(),
@@ -230,6 +288,12 @@ pub(crate) struct View<'a> {
     pub trials: &'a [TrialRecord],
     /// The robots of the trials, in order of first appearance.
     pub trial_robots: Vec<&'a str>,
+    /// The run of each trial (empty: all first runs).
+    pub runs: &'a [u32],
+    /// The questionnaire answers.
+    pub questionnaires: &'a [QuestionnaireRecord],
+    /// The imitation trace.
+    pub imitation: Option<&'a ImitationTrace>,
 }
 
 /// One robot's closed-loop scores ([`trial_scores`]).
@@ -297,7 +361,50 @@ impl<'a> View<'a> {
             synergy,
             trials,
             trial_robots,
+            runs: &[],
+            questionnaires: &[],
+            imitation: None,
         }
+    }
+
+    /// The view with a study's runs, questionnaires and imitation trace.
+    pub fn with_study(self, study: &StudyParts<'a>) -> View<'a> {
+        View {
+            runs: study.runs,
+            questionnaires: study.questionnaires,
+            imitation: study.imitation,
+            ..self
+        }
+    }
+
+    /// The run of trial `i` (1 when unknown).
+    pub fn run(&self, i: usize) -> u32 {
+        self.runs.get(i).copied().unwrap_or(1)
+    }
+
+    /// The largest run number of the trials.
+    pub fn max_run(&self) -> u32 {
+        (0..self.trials.len())
+            .map(|i| self.run(i))
+            .max()
+            .unwrap_or(0)
+    }
+
+    /// The robots of the questionnaires, in order of first appearance.
+    pub fn questionnaire_robots(&self) -> Vec<&'a str> {
+        let mut out = vec![];
+        for q in self.questionnaires {
+            push_new(&mut out, q.robot.as_str());
+        }
+        out
+    }
+
+    /// Whether there is nothing at all to show.
+    pub fn is_blank(&self) -> bool {
+        self.is_empty()
+            && self.trials.is_empty()
+            && self.questionnaires.is_empty()
+            && self.imitation.is_none()
     }
 
     /// The closed-loop scores per robot, in robot order.

@@ -57,7 +57,7 @@ use thiserror::Error;
 
 pub use check::{check, Problem};
 pub use files::{file_stem, SessionFile, SessionFileKind};
-pub use load::{Evaluation, Recompute, StudyData, StudyTrial};
+pub use load::{parse_weights, Evaluation, Recompute, StudyData, StudyTrial};
 
 use tsv::Table;
 

@@ -163,6 +163,7 @@ fn input(records: &[DatasetRecord]) -> ReportInput<'_> {
             ("noise".into(), "1 cm, 1° <evaluation only>".into()),
         ],
         notes: vec!["Hand-made records for the test.".into()],
+        study: Default::default(),
     }
 }
 
@@ -494,7 +495,7 @@ fn trials_give_figure_7_a_table_and_summary_entries() {
     let fig = &files.figures[6];
     assert_eq!(fig.number, 7);
     assert!(fig.path.ends_with("fig7-teleoperation.svg"));
-    assert!(fig.title.starts_with("Teleoperation in silico"));
+    assert!(fig.title.starts_with("Teleoperation"));
     assert!(fig.caption.contains("Lower is better"));
     assert!(fig.caption.contains("quadrotor: total time (s)"));
     let svg = read(&fig.path);

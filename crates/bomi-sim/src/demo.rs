@@ -3,24 +3,30 @@
 //! that `bomi demo` reports — and, per participant and robot, the closed loop: one trial
 //! of the robot's default task through the BoMI with the reduced synergy, the full
 //! synergy and least squares fitted on the `torso-hands` dataset, and one with the remote
-//! controller.
+//! controller; and synthetic questionnaire answers about those trials
+//! ([`crate::questionnaire`]).
+//!
+//! [`run_with`] hands each participant × robot's recording and fitted mappings to a
+//! callback as soon as they are done, so that a caller can store them (`bomi demo` writes
+//! them into a study folder) without the demo keeping every recording in memory.
 
 use rayon::prelude::*;
 
-use bomi_core::analysis::{DatasetRecord, TrialRecord};
-use bomi_core::body::Representation;
-use bomi_core::eval::{compare, EvalConfig};
-use bomi_core::gimbal::{analyse, GimbalParams};
-use bomi_core::mapping::Mapping;
-use bomi_core::method::{
-    LeastSquaresParams, Method, MethodOptions, MethodSpec, SynergyParams, METHOD_NAMES,
+use bomi_core::analysis::{
+    dataset_record, DatasetRecord, QuestionnaireRecord, RecordSettings, TrialRecord,
+    DEFAULT_REDUCED_K,
 };
+use bomi_core::body::Representation;
+use bomi_core::eval::EvalConfig;
+use bomi_core::gimbal::GimbalParams;
+use bomi_core::mapping::Mapping;
+use bomi_core::method::{LeastSquaresParams, Method, MethodOptions, MethodSpec, METHOD_NAMES};
 use bomi_core::protocol::ProtocolParams;
 use bomi_core::rng::Rng;
 use bomi_core::robot::{RobotProfile, BUILTIN_ROBOTS};
 use bomi_core::{CoreError, Result};
 
-use crate::cohort::{robot_stream, Cohort, Participant};
+use crate::cohort::{robot_stream, Cohort, Participant, SyntheticRecording};
 use crate::operator::OperatorKind;
 use crate::robot::RobotKind;
 use crate::task::{GateRule, Task, TaskKind, TaskMetrics};
@@ -61,6 +67,24 @@ pub struct DemoConfig {
     pub trial_max_time_s: Option<f64>,
 }
 
+/// The session id of the demo's recordings, trials and answers.
+pub const DEMO_SESSION: &str = "ses-01";
+
+/// What [`run_with`] hands its callback for one participant and robot.
+pub struct JobOutput<'a> {
+    /// The participant id (`sub-01`).
+    pub id: &'a str,
+    /// The robot.
+    pub robot: &'a RobotProfile,
+    /// The recording of the imitation.
+    pub recording: &'a SyntheticRecording,
+    /// The records of the recording, one per representation.
+    pub datasets: &'a [DatasetRecord],
+    /// The mappings the trials used (`torso-hands`: synergy-reduced, synergy,
+    /// least-squares), each with its representation; empty without trials.
+    pub mappings: Vec<(&'static str, &'a Mapping)>,
+}
+
 /// What the demo gives.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DemoResults {
@@ -70,6 +94,9 @@ pub struct DemoResults {
     /// participant, robot, [`TRIAL_CONDITIONS`](bomi_core::analysis::TRIAL_CONDITIONS)
     /// order.
     pub trials: Vec<TrialRecord>,
+    /// The synthetic questionnaire answers about the trials (session [`DEMO_SESSION`]):
+    /// per participant and robot, a NASA-TLX answer per condition, then the preference.
+    pub questionnaires: Vec<QuestionnaireRecord>,
 }
 
 impl Default for DemoConfig {
@@ -109,6 +136,19 @@ impl Default for DemoConfig {
 /// it. All of one participant's trials with one robot share one seed, drawn from the
 /// cohort seed, the participant and the robot, so the conditions meet the same noise.
 pub fn run(config: &DemoConfig, on_recording: &(dyn Fn() + Sync)) -> Result<DemoResults> {
+    run_with(config, &|_| {
+        on_recording();
+        Ok(())
+    })
+}
+
+/// [`run`], handing each participant × robot's recording, records and mappings to
+/// `on_job` when they are done (from whichever thread finished them); an error of
+/// `on_job` stops the demo.
+pub fn run_with(
+    config: &DemoConfig,
+    on_job: &(dyn Fn(&JobOutput) -> Result<()> + Sync),
+) -> Result<DemoResults> {
     if config.participants == 0 || config.robots.is_empty() || config.representations.is_empty() {
         return Err(CoreError::InvalidParameter(
             "the demo needs at least one participant, robot and representation".into(),
@@ -118,87 +158,109 @@ pub fn run(config: &DemoConfig, on_recording: &(dyn Fn() + Sync)) -> Result<Demo
     let jobs: Vec<(usize, usize)> = (0..cohort.len())
         .flat_map(|p| (0..config.robots.len()).map(move |r| (p, r)))
         .collect();
-    let per_job: Vec<(Vec<DatasetRecord>, Vec<TrialRecord>)> = jobs
+    let per_job: Vec<(
+        Vec<DatasetRecord>,
+        Vec<TrialRecord>,
+        Vec<QuestionnaireRecord>,
+    )> = jobs
         .par_iter()
         .map(|&(p, r)| {
             let participant = &cohort.participants[p];
             let robot = &config.robots[r];
             let id = format!("sub-{:02}", participant.id);
-            let out = job(config, participant, robot, &id)
-                .map_err(|e| CoreError::InvalidData(format!("{id}, robot {}: {e}", robot.name)));
-            on_recording();
-            out
+            job(config, participant, robot, &id, on_job)
+                .map_err(|e| CoreError::InvalidData(format!("{id}, robot {}: {e}", robot.name)))
         })
         .collect::<Result<_>>()?;
     let mut results = DemoResults {
         datasets: vec![],
         trials: vec![],
+        questionnaires: vec![],
     };
-    for (d, t) in per_job {
+    for (d, t, q) in per_job {
         results.datasets.extend(d);
         results.trials.extend(t);
+        results.questionnaires.extend(q);
     }
     Ok(results)
 }
 
-/// One participant with one robot: the dataset records, then the trials.
+/// The record settings of the demo's configuration.
+fn record_settings(config: &DemoConfig) -> RecordSettings {
+    RecordSettings {
+        methods: config.methods.clone(),
+        eval: config.eval.clone(),
+        gimbal: config.gimbal,
+        reduced_k: DEFAULT_REDUCED_K,
+    }
+}
+
+/// One participant with one robot's results.
+type JobResult = (
+    Vec<DatasetRecord>,
+    Vec<TrialRecord>,
+    Vec<QuestionnaireRecord>,
+);
+
+/// One participant with one robot: the dataset records, the trials and the answers.
 fn job(
     config: &DemoConfig,
     participant: &Participant,
     robot: &RobotProfile,
     id: &str,
-) -> Result<(Vec<DatasetRecord>, Vec<TrialRecord>)> {
+    on_job: &(dyn Fn(&JobOutput) -> Result<()> + Sync),
+) -> Result<JobResult> {
     let recording = participant.record(robot, config.protocol, config.rate_hz)?;
+    let settings = record_settings(config);
     let mut datasets = Vec::with_capacity(config.representations.len());
     // The torso-hands synergy mappings, kept for the trials.
     let mut torso_hands: Option<(bomi_core::dataset::Dataset, Mapping, Mapping)> = None;
     for &rep in &config.representations {
         let ds = recording.to_dataset(rep)?;
-        let gimbal = analyse(
-            ds.time(),
-            ds.x(),
-            ds.n_features(),
-            &rep.euler_triples(),
-            &config.gimbal,
-        )?;
-        let name = format!("{id} {} {}", robot.name, rep.name());
-        let comparison = compare(&[(name, ds.clone())], &config.methods, &config.eval)?;
-        let full = SynergyParams::full().fit(&ds)?;
-        let reduced = SynergyParams::reduced(0.8).fit(&ds)?;
-        datasets.push(DatasetRecord {
-            participant: id.to_string(),
-            robot: robot.name.clone(),
-            representation: rep.name().to_string(),
-            features: ds.feature_names().to_vec(),
-            samples: ds.len(),
-            gimbal,
-            cells: comparison.cells,
-            synergies: full.synergies.clone(),
-            reduced: reduced.synergies.clone(),
-        });
+        let fitted = dataset_record(id, &robot.name, rep, &ds, &settings)?;
+        datasets.push(fitted.record);
         if config.trials && rep == Representation::TorsoHands {
-            torso_hands = Some((ds, reduced, full));
+            torso_hands = Some((ds, fitted.reduced, fitted.full));
         }
     }
     if !config.trials {
-        return Ok((datasets, vec![]));
+        on_job(&JobOutput {
+            id,
+            robot,
+            recording: &recording,
+            datasets: &datasets,
+            mappings: vec![],
+        })?;
+        return Ok((datasets, vec![], vec![]));
     }
     let (ds, reduced, full) = match torso_hands {
         Some(t) => t,
         None => {
             let ds = recording.to_dataset(Representation::TorsoHands)?;
-            let full = SynergyParams::full().fit(&ds)?;
-            let reduced = SynergyParams::reduced(0.8).fit(&ds)?;
-            (ds, reduced, full)
+            let fitted =
+                dataset_record(id, &robot.name, Representation::TorsoHands, &ds, &settings)?;
+            (ds, fitted.reduced, fitted.full)
         }
     };
     let least_squares = LeastSquaresParams.fit(&ds)?;
+    on_job(&JobOutput {
+        id,
+        robot,
+        recording: &recording,
+        datasets: &datasets,
+        mappings: vec![
+            ("torso-hands", &reduced),
+            ("torso-hands", &full),
+            ("torso-hands", &least_squares),
+        ],
+    })?;
     let kind = RobotKind::of(robot)?;
     let task = Task::builtin(TaskKind::for_robot(kind), kind, robot.dim() == 3)?;
+    let stream = robot_stream(robot);
     let seed = Rng::new(config.seed)
         .fork(STREAM_DEMO_TRIAL)
         .fork(participant.id as u64)
-        .fork(robot_stream(robot))
+        .fork(stream)
         .next_u64();
     let options = TrialOptions {
         max_time_s: config.trial_max_time_s,
@@ -218,11 +280,14 @@ fn job(
             Ok(trial_record(id, condition, &r))
         })
         .collect::<Result<Vec<_>>>()?;
-    Ok((datasets, trials))
+    let refs: Vec<&TrialRecord> = trials.iter().collect();
+    let answers =
+        crate::questionnaire::answers(config.seed, participant.id, stream, DEMO_SESSION, &refs)?;
+    Ok((datasets, trials, answers))
 }
 
 /// The record of one trial: its main metric as [`TrialRecord::score`] defines it.
-fn trial_record(participant: &str, condition: &str, r: &TrialResult) -> TrialRecord {
+pub fn trial_record(participant: &str, condition: &str, r: &TrialResult) -> TrialRecord {
     let s = &r.summary;
     let (score, score_name, hits, targets) = match &s.metrics {
         TaskMetrics::Gates(m) => match m.rule {
@@ -308,7 +373,10 @@ mod tests {
             &|| {},
         )
         .unwrap();
-        assert!(none.trials.is_empty());
+        assert!(none.trials.is_empty() && none.questionnaires.is_empty());
+        // Per participant: a TLX answer per condition and one preference.
+        assert_eq!(out.questionnaires.len(), 2 * 5);
+        assert_eq!(out.questionnaires[4].answer.name(), "preference");
         assert_eq!(none.datasets[..], b.datasets[..2]);
     }
 }

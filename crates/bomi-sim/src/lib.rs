@@ -18,6 +18,7 @@
 //!   body through the interface under test) and the remote-controller operator;
 //! * [`trial`] — the closed-loop trial runner and its results;
 //! * [`demo`] — the demo pipeline: a cohort through both representations and every method;
+//! * [`questionnaire`] — synthetic NASA-TLX and preference answers for the demo's study;
 //! * [`cohort`] — seeded participants and cohorts, and the synthetic recording of the
 //!   imitation protocol.
 //!
@@ -31,6 +32,7 @@ pub mod demo;
 pub mod operator;
 pub mod participant;
 pub mod performer;
+pub mod questionnaire;
 pub mod robot;
 pub mod strategy;
 pub mod task;

@@ -27,6 +27,20 @@ fn segment_list() -> String {
 
 /// Imports, checks the segments, and writes the recording.
 pub fn run(args: ImportArgs) -> Result<()> {
+    let study = args.target.open()?;
+    let study_participant = match (&study, &args.participant) {
+        (None, _) => None,
+        (Some(_), Some(p)) => Some(
+            bomi_io::study::participant_id(p)
+                .map_err(|e| BadInput(format!("--participant: {e}")))?,
+        ),
+        (Some(_), None) => {
+            return Err(BadInput(
+                "--study needs --participant (the id the recording belongs to, e.g. sub-01)".into(),
+            )
+            .into())
+        }
+    };
     let take = read_motion_file(&args.file)?;
     let protocol = read_protocol(&args.protocol)?;
     if !args.offset.is_finite() {
@@ -105,10 +119,26 @@ pub fn run(args: ImportArgs) -> Result<()> {
         }
     }
     let mut rec = from_take(&take, &map, Some(&protocol), args.offset);
+    let robot_name = robot
+        .as_ref()
+        .map_or_else(|| protocol.robot.clone(), |r| r.name.clone());
     rec.meta.robot = robot;
-    rec.meta.participant = args.participant.clone();
+    rec.meta.participant = study_participant
+        .clone()
+        .or_else(|| args.participant.clone());
     let inside = rec.commands.len();
-    let written = write_recording(&args.out, &rec, &WriterOptions::offline())?;
+    let mut outputs = vec![];
+    if let (Some((study, session)), Some(id)) = (&study, &study_participant) {
+        rec.meta.session = Some(session.clone());
+        outputs.push(study.recording_path(id, session, &robot_name)?);
+    }
+    outputs.extend(args.out.clone());
+    let mut written = None;
+    for out in &outputs {
+        written = Some(write_recording(out, &rec, &WriterOptions::offline())?);
+    }
+    let written = written.expect("--out or --study gives an output");
+    let shown: Vec<String> = outputs.iter().map(|p| p.display().to_string()).collect();
     let valid = |seg: Segment| {
         rec.frames
             .iter()
@@ -127,7 +157,7 @@ pub fn run(args: ImportArgs) -> Result<()> {
         valid(Segment::Torso),
         valid(Segment::LeftHand),
         valid(Segment::RightHand),
-        args.out.display(),
+        shown.join(" and "),
         written.chunks
     );
     if inside < rec.frames.len() / 2 {

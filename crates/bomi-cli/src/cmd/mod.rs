@@ -9,10 +9,12 @@ pub mod import;
 pub mod inspect;
 pub mod protocol;
 pub mod recover;
+pub mod report;
 pub mod robots;
 pub mod run;
 pub mod simulate;
 pub mod studio;
+pub mod study;
 pub mod synth;
 
 use std::path::Path;

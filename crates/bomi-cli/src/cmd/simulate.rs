@@ -7,6 +7,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use bomi_core::mapping::Mapping;
+use bomi_sim::demo::trial_record;
 use bomi_sim::operator::{dof_order, mapping_representation, OperatorKind};
 use bomi_sim::robot::RobotKind;
 use bomi_sim::task::{Task, TaskKind, TaskMetrics};
@@ -111,6 +112,7 @@ pub fn run(args: SimulateArgs) -> Result<()> {
         (None, _) => None,
     };
 
+    let study = args.target.open()?;
     let participant = Participant::new(args.participant, args.seed);
     let options = TrialOptions {
         rate_hz: args.rate,
@@ -186,6 +188,21 @@ pub fn run(args: SimulateArgs) -> Result<()> {
         simulated / wall.max(1e-9)
     );
 
+    if let Some((study, session)) = &study {
+        let condition = match (operator, &mapping) {
+            (OperatorKind::Bomi, Some(m)) => m.method.clone(),
+            _ => operator.name().to_string(),
+        };
+        let id = format!("sub-{:02}", args.participant);
+        for r in &results {
+            study.append_trial(&trial_record(&id, &condition, r), session)?;
+        }
+        println!(
+            "{} trial(s) of {id} ({condition}) appended to {}",
+            results.len(),
+            study.root().join(bomi_io::study::TRIALS).display()
+        );
+    }
     if let Some(path) = &args.json {
         let summaries: Vec<_> = results.iter().map(|r| &r.summary).collect();
         let text = serde_json::to_string_pretty(&summaries).context("serialising metrics")?;

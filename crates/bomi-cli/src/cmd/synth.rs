@@ -27,21 +27,27 @@ pub fn run(args: SynthArgs) -> Result<()> {
         return Err(BadInput("--participant: ids start at 1".into()).into());
     }
     let params = args.timing.params();
+    let study = args.target.open()?;
     let participant = Participant::new(args.participant, args.seed);
     let recording = participant.record(&robot, params, args.rate)?;
-    if super::inspect::is_recording(&args.out) {
-        return write_mcap(&args, &participant, &recording);
+    if let Some((study, session)) = &study {
+        let id = format!("sub-{:02}", args.participant);
+        let path = study.recording_path(&id, session, &robot.name)?;
+        write_mcap(&path, &id, &args, &participant, &recording)?;
+    }
+    let Some(out) = &args.out else {
+        return Ok(());
+    };
+    if super::inspect::is_recording(out) {
+        let label = args.participant.to_string();
+        return write_mcap(out, &label, &args, &participant, &recording);
     }
     let ds = recording.to_dataset(representation)?;
-    bomi_io::table::write_dataset(&args.out, &ds)?;
-    let ext = args
-        .out
-        .extension()
-        .and_then(|e| e.to_str())
-        .unwrap_or("tsv");
-    let poses = beside(&args.out, &format!("_poses.{ext}"));
+    bomi_io::table::write_dataset(out, &ds)?;
+    let ext = out.extension().and_then(|e| e.to_str()).unwrap_or("tsv");
+    let poses = beside(out, &format!("_poses.{ext}"));
     bomi_io::poses::write_poses(&poses, &recording.frames)?;
-    let truth = beside(&args.out, "_truth.json");
+    let truth = beside(out, "_truth.json");
     write_file(&truth, &participant.to_json())?;
     println!(
         "participant {} (seed {}) imitating {}: {} frames at {} Hz, {} samples × {} features ({}) → {}",
@@ -53,7 +59,7 @@ pub fn run(args: SynthArgs) -> Result<()> {
         ds.len(),
         ds.n_features(),
         representation.name(),
-        args.out.display()
+        out.display()
     );
     println!(
         "raw poses → {}\nground truth → {}",
@@ -63,31 +69,29 @@ pub fn run(args: SynthArgs) -> Result<()> {
     Ok(())
 }
 
-/// `bomi synth --out x.mcap`: the synthetic session as a recording (frames, the protocol's
-/// commands and phases at every frame, metadata), and the ground truth beside it.
-fn write_mcap(
-    args: &SynthArgs,
-    participant: &Participant,
+/// A synthetic session as a recording: frames, the protocol's commands and phases at
+/// every frame, and metadata (the participant stored as `label`, `seed` the cohort's).
+pub fn synthetic_recording(
+    label: &str,
+    seed: u64,
     recording: &bomi_sim::SyntheticRecording,
-) -> Result<()> {
-    use bomi_io::recording::{
-        write_recording, Command, PhaseMark, RecordedFrame, Recording, RecordingMeta, WriterOptions,
-    };
+) -> bomi_io::recording::Recording {
+    use bomi_io::recording::{Command, PhaseMark, RecordedFrame, Recording, RecordingMeta};
     let dofs = recording.robot.dof_names();
     let d = dofs.len();
     let meta = RecordingMeta {
-        participant: Some(args.participant.to_string()),
+        participant: Some(label.to_string()),
         robot: Some(recording.robot.clone()),
         source: Some(format!(
-            "synthetic: bomi-sim participant {} of cohort seed {}, session {}",
-            args.participant, args.seed, recording.session
+            "synthetic: bomi-sim participant {} of cohort seed {seed}, session {}",
+            recording.participant, recording.session
         )),
         protocol: Some(recording.protocol.clone()),
         protocol_offset_s: 0.0,
         rate_hz: Some(recording.rate_hz),
         ..RecordingMeta::starting_now()
     };
-    let rec = Recording {
+    Recording {
         meta,
         frames: recording
             .frames
@@ -116,9 +120,22 @@ fn write_mcap(
             .collect(),
         dofs,
         events: Vec::new(),
-    };
-    let written = write_recording(&args.out, &rec, &WriterOptions::offline())?;
-    let truth = beside(&args.out, "_truth.json");
+    }
+}
+
+/// `bomi synth --out x.mcap` (or `--study`): the synthetic session as a recording at
+/// `path` (the participant stored as `label`), and the ground truth beside it.
+fn write_mcap(
+    path: &Path,
+    label: &str,
+    args: &SynthArgs,
+    participant: &Participant,
+    recording: &bomi_sim::SyntheticRecording,
+) -> Result<()> {
+    use bomi_io::recording::{write_recording, WriterOptions};
+    let rec = synthetic_recording(label, args.seed, recording);
+    let written = write_recording(path, &rec, &WriterOptions::offline())?;
+    let truth = beside(path, "_truth.json");
     write_file(&truth, &participant.to_json())?;
     println!(
         "participant {} (seed {}) imitating {}: {} frames at {} Hz → recording {} ({} chunks)\nground truth → {}",
@@ -127,7 +144,7 @@ fn write_mcap(
         recording.robot.name,
         recording.len(),
         args.rate,
-        args.out.display(),
+        path.display(),
         written.chunks,
         truth.display()
     );

@@ -96,14 +96,36 @@ pub struct ImitationTrace {
     /// Per body variable: its name, the DoF whose synergy weighs it most, and its
     /// z-score (mean 0, sd 1 over the whole dataset) at each time.
     pub variables: Vec<(String, String, Vec<f64>)>,
+    /// Per variable: the Pearson correlation between it and its DoF's command over the
+    /// whole dataset (NaN without a DoF, or when either is constant).
+    pub correlations: Vec<f64>,
+    /// The trace keeps every `stride`-th sample of the dataset.
+    pub stride: usize,
     /// The manoeuvres: start and end time (s) and label (`roll+`).
     pub maneuvers: Vec<(f64, f64, String)>,
+}
+
+/// The Pearson correlation of two equally long series (NaN when either is constant).
+fn pearson(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len()).max(1) as f64;
+    let (ma, mb) = (a.iter().sum::<f64>() / n, b.iter().sum::<f64>() / n);
+    let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
+    for (x, y) in a.iter().zip(b) {
+        sab += (x - ma) * (y - mb);
+        saa += (x - ma).powi(2);
+        sbb += (y - mb).powi(2);
+    }
+    if saa > 0.0 && sbb > 0.0 {
+        sab / (saa * sbb).sqrt()
+    } else {
+        f64::NAN
+    }
 }
 
 /// The trace of `ds` with at most about `max_points` samples (every k-th sample): its
 /// commands, and for each DoF the variable with the largest |coefficient| in that DoF's
 /// synergy among `synergies` (each variable once; the first variables when there are no
-/// synergies).
+/// synergies), with its correlation to the DoF's command.
 pub fn imitation_trace(
     participant: &str,
     robot: &str,
@@ -132,7 +154,18 @@ pub fn imitation_trace(
     if picked.is_empty() {
         picked = (0..p.min(d.max(1))).map(|i| (i, String::new())).collect();
     }
-    let x = ds.x();
+    let (x, u) = (ds.x(), ds.u());
+    let command = |j: usize| -> Vec<f64> { (0..n).map(|r| u[r * d + j]).collect() };
+    let correlations = picked
+        .iter()
+        .map(|(i, dof)| {
+            let col: Vec<f64> = (0..n).map(|r| x[r * p + i]).collect();
+            ds.dof_names()
+                .iter()
+                .position(|name| name == dof)
+                .map_or(f64::NAN, |j| pearson(&col, &command(j)))
+        })
+        .collect();
     let variables = picked
         .into_iter()
         .map(|(i, dof)| {
@@ -144,7 +177,6 @@ pub fn imitation_trace(
             (ds.feature_names()[i].clone(), dof, z)
         })
         .collect();
-    let u = ds.u();
     let commands = ds
         .dof_names()
         .iter()
@@ -170,6 +202,73 @@ pub fn imitation_trace(
         time: rows.iter().map(|&r| time[r]).collect(),
         commands,
         variables,
+        correlations,
+        stride,
         maneuvers,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dataset::DatasetParts;
+    use crate::protocol::{Phase, Sign};
+
+    #[test]
+    fn trace_picks_the_heaviest_variable_and_thins() {
+        // 10 samples, 2 features, 1 DoF: feature 1 follows the command exactly.
+        let n = 10;
+        let u: Vec<f64> = (0..n)
+            .map(|i| if (3..7).contains(&i) { 1.0 } else { 0.0 })
+            .collect();
+        let mut x = vec![];
+        for (i, ui) in u.iter().enumerate() {
+            x.push((i % 3) as f64);
+            x.push(2.0 * ui + 1.0);
+        }
+        let phases: Vec<Phase> = u
+            .iter()
+            .map(|v| {
+                if *v > 0.0 {
+                    Phase::Maneuver {
+                        dof: 0,
+                        sign: Sign::Positive,
+                    }
+                } else {
+                    Phase::Rest
+                }
+            })
+            .collect();
+        let ds = Dataset::new(DatasetParts {
+            time: (0..n).map(|i| i as f64 * 0.1).collect(),
+            x,
+            u: u.clone(),
+            feature_names: vec!["torso.roll".into(), "left_hand.x".into()],
+            dof_names: vec!["roll".into()],
+            phases,
+            reps: vec![0; n],
+        })
+        .unwrap();
+        let syn = Synergy {
+            dof: "roll".into(),
+            coefficients: vec![0.3, -0.9],
+            kept: vec![],
+            kept_names: vec![],
+            explained_variance: 1.0,
+            correlation: 1.0,
+            samples: 4,
+            flag: None,
+        };
+        let t = imitation_trace("sub-01", "r", "torso-hands", &ds, &[syn], 5);
+        assert_eq!(t.stride, 2);
+        assert_eq!(t.time.len(), 5);
+        assert_eq!(t.variables.len(), 1);
+        assert_eq!(t.variables[0].0, "left_hand.x");
+        assert!((t.correlations[0] - 1.0).abs() < 1e-12);
+        assert_eq!(t.maneuvers.len(), 1);
+        assert_eq!(t.maneuvers[0].2, "roll+");
+        assert!((t.maneuvers[0].0 - 0.3).abs() < 1e-12 && (t.maneuvers[0].1 - 0.6).abs() < 1e-12);
+        // The z-scores have mean 0 over the dataset: the thinned ones are near it.
+        assert_eq!(t.commands[0].1, vec![0.0, 0.0, 1.0, 1.0, 0.0]);
     }
 }

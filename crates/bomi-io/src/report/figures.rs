@@ -22,6 +22,8 @@ use super::{fmt_dec, ReportError, View};
 
 /// A drawn figure, ready to be written and embedded.
 pub(crate) struct Figure {
+    /// The figure's number in the report (fixed per figure, whichever others are drawn).
+    pub number: usize,
     /// File name in the report folder.
     pub file: &'static str,
     /// Title (also drawn at the figure's top).
@@ -32,17 +34,17 @@ pub(crate) struct Figure {
     pub svg: String,
 }
 
-type Area<'a> = DrawingArea<SVGBackend<'a>, Shift>;
-type DrawResult = Result<(), DrawingAreaErrorKind<std::io::Error>>;
+pub(super) type Area<'a> = DrawingArea<SVGBackend<'a>, Shift>;
+pub(super) type DrawResult = Result<(), DrawingAreaErrorKind<std::io::Error>>;
 
 /// A linear f64 axis with ticks exactly where asked (category centres, round numbers).
-struct Keyed {
+pub(super) struct Keyed {
     lo: f64,
     hi: f64,
     keys: Vec<f64>,
 }
 
-fn keyed(lo: f64, hi: f64, keys: Vec<f64>) -> Keyed {
+pub(super) fn keyed(lo: f64, hi: f64, keys: Vec<f64>) -> Keyed {
     Keyed { lo, hi, keys }
 }
 
@@ -73,11 +75,11 @@ impl Ranged for Keyed {
 }
 
 /// Figure width in pixels.
-const W: u32 = 960;
-const INK: RGBColor = RGBColor(34, 34, 34);
-const MUTED: RGBColor = RGBColor(100, 100, 100);
-const GRID: RGBColor = RGBColor(228, 228, 228);
-const AXIS: RGBColor = RGBColor(120, 120, 120);
+pub(super) const W: u32 = 960;
+pub(super) const INK: RGBColor = RGBColor(34, 34, 34);
+pub(super) const MUTED: RGBColor = RGBColor(100, 100, 100);
+pub(super) const GRID: RGBColor = RGBColor(228, 228, 228);
+pub(super) const AXIS: RGBColor = RGBColor(120, 120, 120);
 const CLEAN: RGBColor = RGBColor(0x00, 0x72, 0xB2);
 const NOISY: RGBColor = RGBColor(0x9C, 0xC7, 0xE6);
 /// Okabe–Ito, for robots.
@@ -99,7 +101,7 @@ const REPS: [RGBColor; 4] = [
     RGBColor(0x56, 0xB4, 0xE9),
 ];
 
-fn robot_colour(i: usize) -> RGBColor {
+pub(super) fn robot_colour(i: usize) -> RGBColor {
     ROBOTS[i % ROBOTS.len()]
 }
 
@@ -108,7 +110,7 @@ fn rep_colour(i: usize) -> RGBColor {
 }
 
 /// A sans-serif text style of `px` pixels as the SVG shows it (plotters divides by 1.24).
-fn font(px: f64) -> TextStyle<'static> {
+pub(super) fn font(px: f64) -> TextStyle<'static> {
     TextStyle::from(FontDesc::new(
         FontFamily::SansSerif,
         px * 1.24,
@@ -117,7 +119,7 @@ fn font(px: f64) -> TextStyle<'static> {
     .color(&INK)
 }
 
-fn bold(px: f64) -> TextStyle<'static> {
+pub(super) fn bold(px: f64) -> TextStyle<'static> {
     TextStyle::from(FontDesc::new(
         FontFamily::SansSerif,
         px * 1.24,
@@ -126,17 +128,17 @@ fn bold(px: f64) -> TextStyle<'static> {
     .color(&INK)
 }
 
-fn anchored(style: TextStyle<'static>, h: HPos, v: VPos) -> TextStyle<'static> {
+pub(super) fn anchored(style: TextStyle<'static>, h: HPos, v: VPos) -> TextStyle<'static> {
     style.pos(Pos::new(h, v))
 }
 
 /// A rough width of `s` in pixels at `px` (sans-serif averages about 0.56 em).
-fn text_width(s: &str, px: f64) -> i32 {
+pub(super) fn text_width(s: &str, px: f64) -> i32 {
     (s.chars().count() as f64 * px * 0.56).ceil() as i32
 }
 
 /// Draws into a `w × h` SVG document with a white background.
-fn render(
+pub(super) fn render(
     file: &str,
     (w, h): (u32, u32),
     draw: impl FnOnce(&Area<'_>) -> DrawResult,
@@ -156,7 +158,7 @@ fn render(
 }
 
 /// The figure's title at its top left.
-fn draw_title(area: &Area, text: &str) -> DrawResult {
+pub(super) fn draw_title(area: &Area, text: &str) -> DrawResult {
     area.draw(&Text::new(
         text.to_string(),
         (12, 16),
@@ -165,7 +167,7 @@ fn draw_title(area: &Area, text: &str) -> DrawResult {
 }
 
 /// A row of colour swatches with labels, starting at `(x, y)`.
-fn legend(area: &Area, items: &[(String, RGBColor)], (x, y): (i32, i32)) -> DrawResult {
+pub(super) fn legend(area: &Area, items: &[(String, RGBColor)], (x, y): (i32, i32)) -> DrawResult {
     let mut x = x;
     for (label, colour) in items {
         area.draw(&Rectangle::new(
@@ -183,7 +185,7 @@ fn legend(area: &Area, items: &[(String, RGBColor)], (x, y): (i32, i32)) -> Draw
 }
 
 /// A "nothing to draw" message in the middle of `area`.
-fn no_data(area: &Area, message: &str) -> DrawResult {
+pub(super) fn no_data(area: &Area, message: &str) -> DrawResult {
     let (w, h) = area.dim_in_pixel();
     area.draw(&Text::new(
         message.to_string(),
@@ -193,13 +195,13 @@ fn no_data(area: &Area, message: &str) -> DrawResult {
 }
 
 /// Integer ticks from 0 to `max` (at most about 8).
-fn int_ticks(max: usize) -> Vec<f64> {
+pub(super) fn int_ticks(max: usize) -> Vec<f64> {
     let step = max.div_ceil(8).max(1);
     (0..=max).step_by(step).map(|v| v as f64).collect()
 }
 
 /// Ticks every `step` within `[lo, hi]`.
-fn ticks(lo: f64, hi: f64, step: f64) -> Vec<f64> {
+pub(super) fn ticks(lo: f64, hi: f64, step: f64) -> Vec<f64> {
     let first = (lo / step - 1e-9).ceil() as i64;
     let last = (hi / step + 1e-9).floor() as i64;
     (first..=last).map(|k| k as f64 * step).collect()
@@ -281,28 +283,28 @@ fn r2_label(v: f64) -> String {
 }
 
 /// One bar of a bar chart.
-struct Bar {
-    value: f64,
+pub(super) struct Bar {
+    pub value: f64,
     /// Half-length of the whisker (a standard deviation).
-    sd: Option<f64>,
-    colour: RGBColor,
+    pub sd: Option<f64>,
+    pub colour: RGBColor,
     /// Text above the bar.
-    label: Option<String>,
+    pub label: Option<String>,
 }
 
 /// A grouped bar chart: groups along x, `series` bars per group.
-struct BarChart<'t> {
-    title: String,
-    y_desc: &'t str,
-    y: (f64, f64),
-    y_ticks: Vec<f64>,
-    y_fmt: &'t dyn Fn(f64) -> String,
-    groups: Vec<(String, Vec<Option<Bar>>)>,
-    series: usize,
-    label_px: f64,
+pub(super) struct BarChart<'t> {
+    pub title: String,
+    pub y_desc: &'t str,
+    pub y: (f64, f64),
+    pub y_ticks: Vec<f64>,
+    pub y_fmt: &'t dyn Fn(f64) -> String,
+    pub groups: Vec<(String, Vec<Option<Bar>>)>,
+    pub series: usize,
+    pub label_px: f64,
 }
 
-fn bar_chart(area: &Area, c: &BarChart) -> DrawResult {
+pub(super) fn bar_chart(area: &Area, c: &BarChart) -> DrawResult {
     let n = c.groups.len().max(1);
     let (lo, hi) = c.y;
     let centres: Vec<f64> = (0..n).map(|i| i as f64 + 0.5).collect();
@@ -402,27 +404,33 @@ fn bar_chart(area: &Area, c: &BarChart) -> DrawResult {
     Ok(())
 }
 
-/// Every figure, in order.
+/// Every figure there is data for, in order: figures 1–6 with dataset records, 7 with
+/// trials, 8 with an imitation trace, 9 with questionnaire answers.
 pub(crate) fn all(view: &View) -> Result<Vec<Figure>, ReportError> {
-    Ok(vec![
-        fig1(view)?,
-        fig2(view)?,
-        fig3(view)?,
-        fig4(view)?,
-        fig5(view)?,
-        fig6(view)?,
-    ])
-}
-
-/// Figure 7, when there are trials.
-pub(crate) fn trial_figure(view: &View) -> Result<Option<Figure>, ReportError> {
-    if view.trials.is_empty() {
-        return Ok(None);
+    let mut out = vec![];
+    if !view.is_empty() {
+        out.extend([
+            fig1(view)?,
+            fig2(view)?,
+            fig3(view)?,
+            fig4(view)?,
+            fig5(view)?,
+            fig6(view)?,
+        ]);
     }
-    fig7(view).map(Some)
+    if !view.trials.is_empty() {
+        out.push(fig7(view)?);
+    }
+    if let Some(trace) = view.imitation {
+        out.push(super::study_figures::imitation(trace)?);
+    }
+    if !view.questionnaires.is_empty() {
+        out.push(super::study_figures::questionnaires(view)?);
+    }
+    Ok(out)
 }
 
-fn participants_range(counts: &[usize]) -> String {
+pub(super) fn participants_range(counts: &[usize]) -> String {
     let lo = counts.iter().copied().min().unwrap_or(0);
     let hi = counts.iter().copied().max().unwrap_or(0);
     if lo == hi {
@@ -525,6 +533,7 @@ fn fig1(view: &View) -> Result<Figure, ReportError> {
         Ok(())
     })?;
     Ok(Figure {
+        number: 1,
         file,
         title,
         caption,
@@ -597,6 +606,7 @@ fn fig2(view: &View) -> Result<Figure, ReportError> {
         )
     })?;
     Ok(Figure {
+        number: 2,
         file,
         title,
         caption,
@@ -605,7 +615,11 @@ fn fig2(view: &View) -> Result<Figure, ReportError> {
 }
 
 /// The title, with the legend on the line below it.
-fn title_and_legend(root: &Area, text: &str, items: &[(String, RGBColor)]) -> DrawResult {
+pub(super) fn title_and_legend(
+    root: &Area,
+    text: &str,
+    items: &[(String, RGBColor)],
+) -> DrawResult {
     draw_title(root, text)?;
     legend(root, items, (74, 38))
 }
@@ -687,6 +701,7 @@ fn fig3(view: &View) -> Result<Figure, ReportError> {
         )
     })?;
     Ok(Figure {
+        number: 3,
         file,
         title,
         caption,
@@ -876,6 +891,7 @@ fn fig4(view: &View) -> Result<Figure, ReportError> {
         Ok(())
     })?;
     Ok(Figure {
+        number: 4,
         file,
         title,
         caption,
@@ -1031,6 +1047,7 @@ fn fig5(view: &View) -> Result<Figure, ReportError> {
         )
     })?;
     Ok(Figure {
+        number: 5,
         file,
         title,
         caption,
@@ -1171,6 +1188,7 @@ fn fig6(view: &View) -> Result<Figure, ReportError> {
         Ok(())
     })?;
     Ok(Figure {
+        number: 6,
         file,
         title,
         caption,
@@ -1183,24 +1201,30 @@ fn fig6(view: &View) -> Result<Figure, ReportError> {
 fn fig7(view: &View) -> Result<Figure, ReportError> {
     let file = "fig7-teleoperation.svg";
     let rows = view.trial_rows();
-    let title = "Teleoperation in silico: task score per condition and robot".to_string();
+    let title = "Teleoperation: task score per condition and robot".to_string();
     let metrics: Vec<String> = rows
         .iter()
         .map(|r| format!("{}: {}", r.robot, r.score_name))
         .collect();
     let counts: Vec<usize> = rows.iter().map(|r| r.participants).collect();
-    let caption = format!(
-        "One panel per robot: one closed-loop trial per participant (n = {}) and condition \
-         of the robot's default course, flown by the virtual participant through the BoMI \
-         with the mapping fitted on the torso-hands dataset (synergy-reduced, synergy, \
-         least-squares) or with the remote controller. Bars: mean score over the trials \
-         that have one; whiskers: ± one sample standard deviation (ddof = 1); the share of \
-         trials that completed the task is printed above each bar. Lower is better: \
-         {}. A time score of an uncompleted trial is the time it ran (a lower bound); a \
-         fixed-wing trial that crossed no gate has no score.",
+    let by_run = view.max_run() > 1;
+    let mut caption = format!(
+        "One panel per robot (n = {} participants): the closed-loop trials of each \
+         condition — the BoMI with each mapping, or the remote controller. Bars: mean score \
+         over the trials that have one (every run and session counts); whiskers: ± one \
+         sample standard deviation (ddof = 1); the share of trials that completed the task \
+         is printed above each bar. Lower is better: {}. A time score of an uncompleted \
+         trial is the time it ran (a lower bound); a fixed-wing trial that crossed no gate \
+         has no score.",
         participants_range(&counts),
         metrics.join("; ")
     );
+    if by_run {
+        caption.push_str(
+            " Right: the mean score of each condition per training run (run k is every \
+             participant's k-th trial of the condition in a session), a learning curve.",
+        );
+    }
     let panel_h = 220u32;
     let head = 44u32;
     let h = head + panel_h * rows.len().max(1) as u32;
@@ -1209,6 +1233,15 @@ fn fig7(view: &View) -> Result<Figure, ReportError> {
         let (_, body) = root.split_vertically(head);
         let panels = body.split_evenly((rows.len().max(1), 1));
         for (row, area) in rows.iter().zip(&panels) {
+            let (area, runs_area) = if by_run {
+                let (l, r) = area.split_horizontally(W * 56 / 100);
+                (l, Some(r))
+            } else {
+                (area.clone(), None)
+            };
+            if let Some(r) = &runs_area {
+                super::study_figures::runs_panel(r, view, row.robot, row.score_name)?;
+            }
             let top = row
                 .scores
                 .iter()
@@ -1235,7 +1268,7 @@ fn fig7(view: &View) -> Result<Figure, ReportError> {
                 })
                 .collect();
             bar_chart(
-                area,
+                &area,
                 &BarChart {
                     title: format!("{} (n = {})", row.robot, row.participants),
                     y_desc: row.score_name,
@@ -1251,6 +1284,7 @@ fn fig7(view: &View) -> Result<Figure, ReportError> {
         Ok(())
     })?;
     Ok(Figure {
+        number: 7,
         file,
         title,
         caption,
@@ -1259,7 +1293,7 @@ fn fig7(view: &View) -> Result<Figure, ReportError> {
 }
 
 /// A 1-2-5 step of at least `raw`.
-fn nice_step(raw: f64) -> f64 {
+pub(super) fn nice_step(raw: f64) -> f64 {
     if !(raw.is_finite() && raw > 0.0) {
         return 1.0;
     }

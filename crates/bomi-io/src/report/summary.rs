@@ -9,6 +9,7 @@ use bomi_core::analysis::{
 use bomi_core::eval::MeanSd;
 use serde_json::{json, Map, Value};
 
+use super::statistics::{self, StatsTable};
 use super::{fmt3, fmt_dec, ReportInput, View};
 
 /// The comparison as plain text for a terminal: one row per method, one column per robot
@@ -175,7 +176,15 @@ fn mean_sd(m: &MeanSd) -> String {
 /// * `trial_scores`: per robot, what the score is, the participants, and per condition
 ///   the score's mean and sd, the share completed, the trials and mean hits
 ///   ([`TrialScore`](bomi_core::analysis::TrialScore));
-/// * `trials`: the trial records themselves (empty without trials).
+/// * `trials`: the trial records themselves (empty without trials), and `runs`: the run
+///   of each;
+/// * `statistics`: per figure with comparisons (1, 3, 6, 7, 9), the table's title, what
+///   it compares, and each comparison ([`GroupComparison`]: design, why, both tests,
+///   Holm-adjusted p) or the reason there is none;
+/// * `questionnaires`: the answers; `imitation`: the trace of figure 8 (or `null`);
+///   `problems`: the study's problems (`file`, `line`, `what`, `fix`).
+///
+/// [`GroupComparison`]: bomi_core::analysis::GroupComparison
 pub(crate) fn json(input: &ReportInput, view: &View) -> Result<Value, serde_json::Error> {
     let mut settings = Map::new();
     for (k, v) in &input.settings {
@@ -259,6 +268,40 @@ pub(crate) fn json(input: &ReportInput, view: &View) -> Result<Value, serde_json
             }))
         })
         .collect::<Result<_, serde_json::Error>>()?;
+    let mut tables: Vec<StatsTable> = vec![];
+    if !view.is_empty() {
+        tables.push(statistics::methods(view));
+        tables.push(statistics::representations(view));
+        tables.push(statistics::variability(view));
+    }
+    if !view.trials.is_empty() {
+        tables.push(statistics::trials(view));
+    }
+    if !view.questionnaires.is_empty() {
+        tables.push(statistics::questionnaires(view));
+    }
+    let stats: Vec<Value> = tables
+        .iter()
+        .map(|t| {
+            let rows: Vec<Value> = t
+                .rows
+                .iter()
+                .map(|r| {
+                    Ok(match &r.result {
+                        Ok(c) => json!({"group": r.block, "comparison": serde_json::to_value(c)?}),
+                        Err(e) => json!({"group": r.block, "label": r.label, "error": e}),
+                    })
+                })
+                .collect::<Result<_, serde_json::Error>>()?;
+            Ok(json!({"figure": t.figure, "title": t.title, "what": t.what, "comparisons": rows}))
+        })
+        .collect::<Result<_, serde_json::Error>>()?;
+    let problems: Vec<Value> = input
+        .study
+        .problems
+        .iter()
+        .map(|p| json!({"file": p.file.display().to_string(), "line": p.line, "what": p.what, "fix": p.fix}))
+        .collect();
     Ok(json!({
         "title": input.title,
         "subtitle": input.subtitle,
@@ -281,5 +324,10 @@ pub(crate) fn json(input: &ReportInput, view: &View) -> Result<Value, serde_json
         "records": serde_json::to_value(view.records)?,
         "trial_scores": trial_scores,
         "trials": serde_json::to_value(view.trials)?,
+        "runs": view.runs,
+        "statistics": stats,
+        "questionnaires": serde_json::to_value(view.questionnaires)?,
+        "imitation": serde_json::to_value(view.imitation)?,
+        "problems": problems,
     }))
 }
