@@ -23,6 +23,8 @@ pub mod mavlink;
 pub mod osc;
 pub mod pipeline;
 pub mod recorder;
+#[cfg(feature = "ros2")]
+pub mod ros2;
 pub mod runner;
 pub mod shaper;
 pub mod signal;

@@ -4,7 +4,9 @@
 //! * `stdout://` — JSON lines on standard output ([`stdout`]);
 //! * `udp://HOST:PORT[?format=json|binary]` — one datagram per command ([`udp`]);
 //! * `mavlink://udpout:HOST:PORT[?mode=manual|velocity&…]` — MAVLink v2 to PX4 or
-//!   ArduPilot ([`mavlink`]); a **real robot**.
+//!   ArduPilot ([`mavlink`]); a **real robot**;
+//! * `ros2://TOPIC[?type=twist|twist_stamped&…]` — `geometry_msgs/Twist` over ROS 2
+//!   (feature `ros2`, `ros2` module); a **real robot**.
 //!
 //! A real-robot sink sends nothing but the profile's safe values unless the state it is
 //! given is [`ShaperState::Armed`], whatever the command vector says — a second guard
@@ -12,6 +14,8 @@
 
 pub mod mavlink;
 pub mod sim;
+#[cfg(feature = "ros2")]
+pub mod ros2;
 pub mod stdout;
 pub mod udp;
 
@@ -66,8 +70,12 @@ pub fn open(spec: &str, profile: &RobotProfile) -> Result<Box<dyn Sink>> {
         "stdout" => Ok(Box::new(stdout::StdoutSink::from_spec(&s)?)),
         "udp" => Ok(Box::new(udp::UdpSink::from_spec(&s)?)),
         "mavlink" => Ok(Box::new(mavlink::MavlinkSink::from_spec(&s, profile)?)),
+        #[cfg(feature = "ros2")]
+        "ros2" => Ok(Box::new(ros2::Ros2Sink::from_spec(&s, profile)?)),
+        #[cfg(not(feature = "ros2"))]
+        "ros2" => Err(s.error("bomi was built without ROS 2 (cargo feature `ros2`)")),
         "sim" => Ok(Box::new(sim::SimSink::from_spec(&s, profile)?)),
-        "ros2" | "crazyflie" => Err(s.error(format!(
+        "crazyflie" => Err(s.error(format!(
             "the {}:// sink is not implemented yet (available: stdout://, udp://, mavlink://)",
             s.scheme
         ))),
@@ -158,7 +166,10 @@ mod tests {
         let p = RobotProfile::builtin("quadrotor").unwrap();
         let e = open("tcp://x:1", &p).err().unwrap().to_string();
         assert!(e.contains("unknown sink scheme"), "{e}");
-        let e = open("ros2://cmd_vel", &p).err().unwrap().to_string();
-        assert!(e.contains("not implemented"), "{e}");
+        #[cfg(not(feature = "ros2"))]
+        {
+            let e = open("ros2://cmd_vel", &p).err().unwrap().to_string();
+            assert!(e.contains("without ROS 2"), "{e}");
+        }
     }
 }

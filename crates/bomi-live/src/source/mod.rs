@@ -4,15 +4,24 @@
 //!   synthetic participant `ID` of cohort `seed` ([`synthetic`]);
 //! * `vmc://[ADDR]:PORT[?multicast=GROUP&iface=IP&bone_timeout_ms=MS]` — the VMC
 //!   protocol over OSC/UDP, default `0.0.0.0:39539` ([`vmc`]);
+//! * `natnet://HOST[:1510][?multicast=GROUP&iface=IP&port=1511&map=FILE&up=y]` —
+//!   OptiTrack Motive ([`natnet`]);
+//! * `vrpn://TRACKER[,TRACKER…]@HOST[:3883][?udp=true&map=FILE&sensors=…&up=z]` — VRPN
+//!   trackers ([`vrpn`]); [`rigid`] holds what the rigid-body streams share;
 //! * `replay://FILE[?speed=1&loop=false&segments=MAP.toml]` — a recording or a
 //!   motion-capture file, in real time or faster ([`replay`]).
 //!
 //! Occluded or missing segments are `None` in the frame, never zero-filled. Malformed
 //! packets are counted in [`SourceStats`] and dropped.
 
+pub mod natnet;
 pub mod replay;
+pub mod rigid;
+#[cfg(feature = "ros2")]
+pub mod ros2;
 pub mod synthetic;
 pub mod vmc;
+pub mod vrpn;
 
 use std::time::{Duration, Instant};
 
@@ -82,11 +91,13 @@ pub fn open(spec: &str) -> Result<Box<dyn Source>> {
     match s.scheme.as_str() {
         "synthetic" => Ok(Box::new(synthetic::SyntheticSource::from_spec(&s)?)),
         "vmc" => Ok(Box::new(vmc::VmcSource::from_spec(&s)?)),
+        "natnet" => Ok(Box::new(natnet::NatNetSource::from_spec(&s)?)),
+        "vrpn" => Ok(Box::new(vrpn::VrpnSource::from_spec(&s)?)),
+        #[cfg(feature = "ros2")]
+        "ros2" => Ok(Box::new(ros2::Ros2Source::from_spec(&s)?)),
+        #[cfg(not(feature = "ros2"))]
+        "ros2" => Err(s.error("bomi was built without ROS 2 (cargo feature `ros2`)")),
         "replay" => Ok(Box::new(replay::ReplaySource::from_spec(&s)?)),
-        "natnet" | "vrpn" | "ros2" => Err(s.error(format!(
-            "the {}:// source is not implemented yet (available: synthetic://, vmc://)",
-            s.scheme
-        ))),
         other => Err(s.error(format!(
             "unknown source scheme `{other}` (available: synthetic://, vmc://)"
         ))),
