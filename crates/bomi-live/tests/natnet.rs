@@ -117,20 +117,31 @@ fn run(version: Version) {
     let server = thread::spawn(move || serve(socket, version));
     let mut src = bomi_live::source::open(&format!("natnet://127.0.0.1:{port}")).unwrap();
     let d = src.describe();
-    assert!(d.contains(&format!("NatNet {version}")) && d.contains("unicast"), "{d}");
+    assert!(
+        d.contains(&format!("NatNet {version}")) && d.contains("unicast"),
+        "{d}"
+    );
     let mut frames = Vec::new();
     while let Some(f) = src.next_frame(Duration::from_millis(500)).unwrap() {
         frames.push(f);
     }
     server.join().unwrap();
-    assert!(frames.len() >= FRAMES as usize - 5, "{} frames", frames.len());
+    assert!(
+        frames.len() >= FRAMES as usize - 5,
+        "{} frames",
+        frames.len()
+    );
     let mut occluded = 0;
     for f in &frames {
         let k = (f.source_time.unwrap() * 240.0).round();
         let torso = f.frame.get(Segment::Torso).expect("chest tracked");
         // Motive (x, y, z) → bomi (z, x, y).
         let want = Vec3::new(0.3, 0.1, 1.2 + 0.001 * k);
-        assert!((torso.position - want).norm() < 1e-6, "{k}: {:?}", torso.position);
+        assert!(
+            (torso.position - want).norm() < 1e-6,
+            "{k}: {:?}",
+            torso.position
+        );
         let rh = f.frame.get(Segment::RightHand).expect("skeleton bone");
         assert!((rh.position - Vec3::new(0.5, -0.4, 1.0)).norm() < 1e-6);
         match f.frame.get(Segment::LeftHand) {
@@ -144,7 +155,10 @@ fn run(version: Version) {
     assert!(occluded >= 4, "{occluded} occluded frames");
     let s = src.stats();
     assert_eq!(s.bad_packets, 0, "{s:?}");
-    assert_eq!(s.ignored_messages, s.frames, "the Wand, once per frame: {s:?}");
+    assert_eq!(
+        s.ignored_messages, s.frames,
+        "the Wand, once per frame: {s:?}"
+    );
 }
 
 #[test]
