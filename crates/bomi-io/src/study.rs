@@ -37,7 +37,8 @@
 //!   or `-` replaced by `-` so that `_` keeps separating entities. The folder is
 //!   "BIDS-like": the `.mcap`, mapping and evaluation files are bomi's own.
 //! * Participant ids are `sub-<label>` and session ids `ses-<label>`, the label made of
-//!   letters and digits (BIDS); the bare label is accepted and prefixed.
+//!   letters and digits (BIDS); the bare label is accepted and prefixed, a one-digit
+//!   number padded to two (`1` → `sub-01`, as `bomi synth --participant 1` names it).
 //! * [`Study::session_dir`] and [`Study::append_trial`] register an unknown participant;
 //!   [`Study::append_questionnaire`] refuses one, since answers are typed by a person and
 //!   a typo should not create a participant.
@@ -170,10 +171,15 @@ impl StudyError {
 
 /// A BIDS label (letters and digits) with its `prefix-` added when missing.
 fn bids_id(what: &'static str, prefix: &str, value: &str) -> Result<String, StudyError> {
-    let label = value
-        .strip_prefix(prefix)
-        .and_then(|v| v.strip_prefix('-'))
-        .unwrap_or(value);
+    let bare = value.strip_prefix(prefix).and_then(|v| v.strip_prefix('-'));
+    let label = match bare {
+        Some(l) => l.to_string(),
+        // A bare number gets two digits, as `bomi synth --participant 1` names `sub-01`.
+        None if value.len() == 1 && value.chars().all(|c| c.is_ascii_digit()) => {
+            format!("0{value}")
+        }
+        None => value.to_string(),
+    };
     if label.is_empty() || !label.chars().all(|c| c.is_ascii_alphanumeric()) {
         return Err(StudyError::InvalidId {
             what,
@@ -186,8 +192,9 @@ fn bids_id(what: &'static str, prefix: &str, value: &str) -> Result<String, Stud
     Ok(format!("{prefix}-{label}"))
 }
 
-/// A participant id in BIDS form: `sub-01` stays, `01` becomes `sub-01`. Errors: an empty
-/// label or one with characters other than letters and digits.
+/// A participant id in BIDS form: `sub-01` stays, `01` becomes `sub-01`, and a bare
+/// one-digit number gets two digits (`1` → `sub-01`, the id `bomi synth --participant 1`
+/// writes). Errors: an empty label or one with characters other than letters and digits.
 pub fn participant_id(value: &str) -> Result<String, StudyError> {
     bids_id("participant id", "sub", value)
 }
@@ -572,7 +579,9 @@ mod tests {
     #[test]
     fn ids() {
         assert_eq!(participant_id("sub-01").unwrap(), "sub-01");
-        assert_eq!(participant_id("7").unwrap(), "sub-7");
+        assert_eq!(participant_id("7").unwrap(), "sub-07");
+        assert_eq!(participant_id("sub-7").unwrap(), "sub-7");
+        assert_eq!(participant_id("123").unwrap(), "sub-123");
         assert_eq!(session_id("ses-A2").unwrap(), "ses-A2");
         assert!(participant_id("sub-0_1").is_err());
         assert!(participant_id("").is_err());
