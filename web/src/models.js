@@ -3,7 +3,8 @@
 // into three's y-up.
 import * as THREE from 'three';
 
-const mat = (color, extra = {}) => new THREE.MeshStandardMaterial({ color, roughness: 0.7, metalness: 0.1, ...extra });
+// Lambert shading: cheap enough for software WebGL, and enough for these shapes.
+const mat = (color, extra = {}) => new THREE.MeshLambertMaterial({ color, ...extra });
 
 /** Rotates `obj` so that its local `from` axis points along `to` (bomi vectors). */
 function align(obj, from, to) {
@@ -92,7 +93,7 @@ export class Arm {
 
 /** Rolling terrain around the course, below its lowest gate. */
 export function terrain(centre, size) {
-  const seg = 96;
+  const seg = 64;
   const geo = new THREE.PlaneGeometry(size, size, seg, seg);
   const pos = geo.attributes.position;
   const colours = [];
@@ -109,7 +110,7 @@ export function terrain(centre, size) {
   }
   geo.setAttribute('color', new THREE.Float32BufferAttribute(colours, 3));
   geo.computeVertexNormals();
-  const mesh = new THREE.Mesh(geo, new THREE.MeshStandardMaterial({ vertexColors: true, roughness: 1 }));
+  const mesh = new THREE.Mesh(geo, new THREE.MeshLambertMaterial({ vertexColors: true }));
   mesh.position.set(centre[0], centre[1], 0);
   return mesh;
 }

@@ -10,8 +10,12 @@ import * as models from './models.js';
 
 const INTRO_S = 5;
 
-const renderer = new THREE.WebGLRenderer({ antialias: true, powerPreference: 'high-performance' });
-renderer.setPixelRatio(Math.min(window.devicePixelRatio, 2));
+const renderer = new THREE.WebGLRenderer({ antialias: false, powerPreference: 'high-performance' });
+// Adaptive resolution: the pixel ratio drops (to half at most) while the page renders
+// under 50 fps, and comes back when there is headroom.
+const MAX_RATIO = Math.min(window.devicePixelRatio, 2);
+let pixelRatio = Math.min(MAX_RATIO, 1);
+renderer.setPixelRatio(pixelRatio);
 renderer.setSize(window.innerWidth, window.innerHeight);
 renderer.xr.enabled = true;
 document.body.appendChild(renderer.domElement);
@@ -208,6 +212,12 @@ renderer.setAnimationLoop(() => {
   const now = performance.now();
   if (now - fpsStart >= 1000) {
     stats.fps = (frames * 1000) / (now - fpsStart);
+    const next = stats.fps < 50 ? Math.max(0.5, pixelRatio * 0.8) : stats.fps > 58 ? Math.min(MAX_RATIO, pixelRatio * 1.1) : pixelRatio;
+    if (Math.abs(next - pixelRatio) > 0.01 && !renderer.xr.isPresenting) {
+      pixelRatio = next;
+      renderer.setPixelRatio(pixelRatio);
+    }
+    stats.pixelRatio = pixelRatio;
     frames = 0;
     fpsStart = now;
   }

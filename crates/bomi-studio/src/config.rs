@@ -110,8 +110,15 @@ mod tests {
     #[test]
     fn urls_carry_the_token() {
         let a: SocketAddr = "0.0.0.0:8750".parse().unwrap();
-        assert_eq!(url_for(a, Some("ab")), "http://127.0.0.1:8750/?token=ab");
+        assert_eq!(
+            url_for(a, Some("ab"), ""),
+            "http://127.0.0.1:8750/?token=ab"
+        );
+        assert_eq!(
+            url_for(a, Some("ab"), "participant"),
+            "http://127.0.0.1:8750/participant?token=ab"
+        );
         let a: SocketAddr = "[::1]:9".parse().unwrap();
-        assert_eq!(url_for(a, None), "http://[::1]:9/");
+        assert_eq!(url_for(a, None, ""), "http://[::1]:9/");
     }
 }

@@ -111,19 +111,15 @@ async fn websocket_needs_the_token_and_its_own_origin() {
     let dir = tempfile::tempdir().unwrap();
     let s = common::start(dir.path(), Some(TOKEN)).await;
     let own = format!("http://{}", s.addr);
-    let e = ws(s.addr, "role=console", &own)
-        .await
-        .err()
-        .expect("refused");
+    let e = ws(s.addr, "role=console", &own).await.expect_err("refused");
     assert_eq!(status_of(&e), 401);
     let e = ws(s.addr, "role=console&token=bad", &own)
         .await
-        .err()
-        .expect("refused");
+        .expect_err("refused");
     assert_eq!(status_of(&e), 401);
     let q = format!("role=console&token={TOKEN}");
     for foreign in ["http://evil.example", "http://127.0.0.1:1", "null"] {
-        let e = ws(s.addr, &q, foreign).await.err().expect("refused");
+        let e = ws(s.addr, &q, foreign).await.expect_err("refused");
         assert_eq!(status_of(&e), 403, "{foreign}");
     }
     let mut c = ws(s.addr, &q, &own).await.expect("accepted");

@@ -350,7 +350,12 @@ impl Engine {
         robot: &str,
         source: Option<String>,
     ) -> Result<(), String> {
-        let participant = participant_id(participant).map_err(|e| e.to_string())?;
+        // A bare number (a synthetic participant's id) gets two digits: `1` → `sub-01`.
+        let participant = match participant.trim().parse::<u32>() {
+            Ok(n) => format!("{n:02}"),
+            Err(_) => participant.to_string(),
+        };
+        let participant = participant_id(&participant).map_err(|e| e.to_string())?;
         let profile = RobotProfile::builtin(robot).map_err(|e| e.to_string())?;
         let kind = RobotKind::of(&profile).map_err(|e| e.to_string())?;
         let task = task_for(&profile, kind)?;

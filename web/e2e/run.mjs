@@ -1,0 +1,184 @@
+// End-to-end run of bomi studio in headless Chromium (Debian's, driven by
+// playwright-core; no browser is downloaded).
+//
+//   node web/e2e/run.mjs URL OUT_DIR
+//
+// Opens the console, starts a session with the synthetic participant, runs an
+// accelerated imitation, fits, runs a BoMI trial and a gamepad (remote) trial with a
+// simulated gamepad, checks that metrics appear, checks that the participant page
+// cannot arm, screenshots every page into OUT_DIR, and prints one line
+// `E2E-RESULT {json}` with the measured state rate, delay and the participant page's
+// frame rate. Exits non-zero on any failure.
+import { mkdtempSync, mkdirSync, rmSync } from 'node:fs';
+import { tmpdir } from 'node:os';
+import { join } from 'node:path';
+import { chromium } from 'playwright-core';
+
+const [url, outDir] = process.argv.slice(2);
+if (!url || !outDir) {
+  console.error('usage: node web/e2e/run.mjs URL OUT_DIR');
+  process.exit(2);
+}
+mkdirSync(outDir, { recursive: true });
+const executablePath = process.env.BOMI_CHROMIUM || '/usr/bin/chromium';
+const userDataDir = mkdtempSync(join(tmpdir(), 'bomi-e2e-chromium-'));
+const log = (...a) => console.log('[e2e]', ...a);
+
+// A gamepad for the remote condition: navigator.getGamepads() returns one pad whose
+// axes the test sets through window.__fakeAxes.
+const fakeGamepad = () => {
+  window.__fakeAxes = [0, 0, 0, 0];
+  navigator.getGamepads = () => [{ id: 'bomi e2e pad', connected: true, axes: window.__fakeAxes, buttons: [], index: 0, mapping: 'standard', timestamp: performance.now() }];
+};
+
+async function measure(page, seconds) {
+  return page.evaluate(async (s) => {
+    const st = window.__bomiStats;
+    const n0 = st.states;
+    const l0 = st.latencies.length;
+    const f0 = st.frames || 0;
+    const t0 = performance.now();
+    await new Promise((r) => setTimeout(r, s * 1000));
+    const dt = (performance.now() - t0) / 1000;
+    const lat = st.latencies.slice(-(st.states - n0)).sort((a, b) => a - b);
+    const pick = (q) => lat[Math.min(lat.length - 1, Math.floor(q * lat.length))];
+    return {
+      rate_hz: (st.states - n0) / dt,
+      latency_ms_mean: lat.reduce((a, b) => a + b, 0) / Math.max(1, lat.length),
+      latency_ms_p50: pick(0.5),
+      latency_ms_p95: pick(0.95),
+      latency_ms_max: lat[lat.length - 1],
+      fps: ((st.frames || 0) - f0) / dt,
+      samples: lat.length,
+      _unused: l0,
+    };
+  }, seconds);
+}
+
+async function waitForLog(page, text, timeout) {
+  await page.waitForFunction((t) => document.getElementById('log').textContent.includes(t), text, { timeout });
+}
+
+let browser;
+let consolePage;
+let failed = false;
+try {
+  browser = await chromium.launchPersistentContext(userDataDir, {
+    executablePath,
+    headless: true,
+    viewport: { width: 1280, height: 900 },
+    args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
+      '--disable-background-networking', '--disable-component-update', '--disable-sync',
+      '--enable-unsafe-swiftshader', '--ignore-gpu-blocklist'],
+  });
+  await browser.addInitScript(fakeGamepad);
+  consolePage = browser.pages()[0] || (await browser.newPage());
+  consolePage.on('pageerror', (e) => { log('console page error:', e.message); failed = true; });
+  await consolePage.goto(url);
+  await consolePage.waitForFunction(() => document.getElementById('conn').textContent === 'connected', null, { timeout: 15000 });
+  await consolePage.screenshot({ path: join(outDir, 'console-start.png'), fullPage: true });
+
+  // 1. Session.
+  await consolePage.fill('#participant', '1');
+  await consolePage.selectOption('#robot', 'quadrotor');
+  await consolePage.fill('#source', 'synthetic://1');
+  await consolePage.click('#setup-btn');
+  await consolePage.waitForFunction(() => document.getElementById('session-info').textContent.includes('sub-01'), null, { timeout: 10000 });
+  log('session started');
+
+  // The participant display, in a second tab.
+  const participantUrl = new URL(url);
+  participantUrl.pathname = '/participant';
+  const participant = await browser.newPage();
+  participant.on('pageerror', (e) => { log('participant page error:', e.message); failed = true; });
+  await participant.setViewportSize({ width: 1280, height: 720 });
+  await participant.goto(participantUrl.href);
+
+  // 2. Accelerated imitation.
+  await consolePage.fill('#im-speed', '12');
+  await consolePage.click('#imitate-btn');
+  await consolePage.waitForFunction(() => document.getElementById('im-phase').textContent.includes('frames'), null, { timeout: 10000 });
+  const during = await measure(consolePage, 3);
+  log('console during imitation:', JSON.stringify(during));
+  await consolePage.screenshot({ path: join(outDir, 'console-imitation.png'), fullPage: true });
+  await participant.bringToFront();
+  await participant.waitForTimeout(1500);
+  await participant.screenshot({ path: join(outDir, 'participant-imitation.png') });
+  await consolePage.bringToFront();
+  await waitForLog(consolePage, 'imitation recorded', 120000);
+  log('imitation recorded');
+
+  // 3. Fit and review.
+  await consolePage.click('#fit-btn');
+  await consolePage.waitForSelector('#r2-table', { timeout: 180000 });
+  const methods = await consolePage.$$eval('#r2-table tbody tr', (rows) => rows.length);
+  if (methods < 7) throw new Error(`the R² table lists ${methods} methods, expected 7`);
+  const bars = await consolePage.$$eval('.bars .bar', (b) => b.length);
+  if (bars === 0) throw new Error('no synergy bars');
+  await consolePage.screenshot({ path: join(outDir, 'console-review.png'), fullPage: true });
+  log(`review: ${methods} methods, ${bars} bars`);
+
+  // 4. A BoMI trial (the virtual participant flies the gates, time-lapsed).
+  await consolePage.selectOption('#condition', 'bomi');
+  await consolePage.fill('#trial-speed', '3');
+  await consolePage.click('#trial-btn');
+  await consolePage.waitForFunction(() => /t = /.test(document.getElementById('metrics').textContent), null, { timeout: 15000 });
+  await participant.bringToFront();
+  await participant.waitForTimeout(6000); // past the third-person introduction
+  const render = await measure(participant, 4);
+  log('participant during trial:', JSON.stringify(render));
+  await participant.screenshot({ path: join(outDir, 'participant-trial.png') });
+  await consolePage.bringToFront();
+  await consolePage.screenshot({ path: join(outDir, 'console-trial.png'), fullPage: true });
+  await consolePage.waitForFunction(() => document.querySelectorAll('#trial-table tbody tr').length >= 1, null, { timeout: 120000 });
+  const metrics = await consolePage.textContent('#metrics');
+  if (!/\d+\/\d+/.test(metrics)) throw new Error(`no live metrics shown: ${metrics}`);
+  log('BoMI trial saved:', (await consolePage.textContent('#trial-table tbody tr')).trim());
+
+  // 5. A gamepad (remote) trial, stopped by the operator.
+  await consolePage.evaluate(() => { window.__fakeAxes[3] = -0.8; });
+  await consolePage.selectOption('#condition', 'gamepad');
+  await consolePage.fill('#trial-speed', '1');
+  await consolePage.click('#trial-btn');
+  await consolePage.waitForFunction(() => /remote/.test(document.getElementById('metrics').textContent), null, { timeout: 15000 });
+  await consolePage.waitForTimeout(2000);
+  const moved = await consolePage.evaluate(() => document.getElementById('shaper').textContent);
+  log('gamepad trial shaper state:', moved);
+  await consolePage.click('#trial-stop-btn');
+  await consolePage.waitForFunction(() => document.querySelectorAll('#trial-table tbody tr').length >= 2, null, { timeout: 15000 });
+  await consolePage.screenshot({ path: join(outDir, 'console-trials.png'), fullPage: true });
+
+  // 6. The participant page cannot arm.
+  const refused = await participant.evaluate(() => new Promise((resolve) => {
+    const ws = new WebSocket(`ws://${location.host}/ws?role=participant`);
+    ws.onmessage = (ev) => {
+      const m = JSON.parse(ev.data);
+      if (m.type === 'session') ws.send(JSON.stringify({ action: 'arm' }));
+      if (m.type === 'error' || m.type === 'ok') resolve(m);
+    };
+  }));
+  if (refused.type !== 'error') throw new Error(`the participant page could arm: ${JSON.stringify(refused)}`);
+  log('participant arm refused:', refused.message);
+
+  const result = {
+    state_rate_hz: during.rate_hz,
+    latency_ms_mean: during.latency_ms_mean,
+    latency_ms_p95: during.latency_ms_p95,
+    latency_ms_max: during.latency_ms_max,
+    participant_state_rate_hz: render.rate_hz,
+    participant_fps: render.fps,
+  };
+  console.log(`E2E-RESULT ${JSON.stringify(result)}`);
+} catch (e) {
+  console.error('[e2e] FAILED:', e.message);
+  failed = true;
+  if (consolePage) {
+    await consolePage.screenshot({ path: join(outDir, 'failure-console.png'), fullPage: true }).catch(() => {});
+    const text = await consolePage.textContent('#log').catch(() => '');
+    console.error('[e2e] console log:', text);
+  }
+} finally {
+  if (browser) await browser.close();
+  rmSync(userDataDir, { recursive: true, force: true });
+}
+process.exit(failed ? 1 : 0);
