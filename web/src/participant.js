@@ -146,7 +146,8 @@ function place() {
   if (arm) {
     // The arm: watched from the operator's side; first person closer to the tool.
     const tip = p;
-    const eye = firstPerson ? [tip[0] - 0.55, tip[1] - 0.35, tip[2] + 0.35] : [-1.6, -1.9, 1.6];
+    // First person: above the tool, looking down along it at the peg and the holes.
+    const eye = firstPerson ? [tip[0] - 0.12, tip[1] - 0.08, tip[2] + 0.55] : [-1.6, -1.9, 1.6];
     rig.position.copy(toThree(eye, v));
     const look = toThree(firstPerson ? tip : [0.6, 0, 0.4], new THREE.Vector3());
     rig.quaternion.identity();
