@@ -121,8 +121,7 @@ fn vrpn_corrupt_tcp_framing_is_an_error_naming_the_server() {
         bomi_live::source::open(&format!("vrpn://Chest@127.0.0.1:{port}?udp=false")).unwrap();
     let e = src
         .next_frame(Duration::from_secs(2))
-        .err()
-        .expect("corrupt stream")
+        .expect_err("corrupt stream")
         .to_string();
     assert!(
         e.contains(&format!("127.0.0.1:{port}")) && e.contains("length 3"),

@@ -51,7 +51,7 @@ fn twist_samples(kind: &str, offset: u32) -> Vec<serde_json::Value> {
     let start = Instant::now();
     let mut k = 0u32;
     while child.try_wait().unwrap().is_none() && start.elapsed() < Duration::from_secs(40) {
-        let state = if k % 2 == 0 {
+        let state = if k.is_multiple_of(2) {
             ShaperState::Armed
         } else {
             ShaperState::Disarmed
