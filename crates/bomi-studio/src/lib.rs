@@ -15,7 +15,6 @@
 //!   messages;
 //! * [`engine`] — the thread that owns the session: imitation, fitting and review,
 //!   teleoperation trials;
-//! * [`study`] — the study folder (participants, sessions, trials);
 //! * [`server`] — the axum application tying it together.
 
 #![warn(missing_docs)]
@@ -26,7 +25,6 @@ pub mod config;
 pub mod engine;
 pub mod messages;
 pub mod server;
-pub mod study;
 
 pub use config::StudioConfig;
 pub use server::Studio;

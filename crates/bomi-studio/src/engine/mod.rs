@@ -24,12 +24,12 @@ use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use bomi_core::method::METHOD_NAMES;
 use bomi_core::robot::{RobotProfile, BUILTIN_ROBOTS};
+use bomi_io::study::{participant_id, Study};
 use bomi_sim::robot::{RobotKind, SimRobot};
 use serde::Serialize;
 use tokio::sync::{oneshot, watch};
 
 use crate::messages::Action;
-use crate::study::{participant_id, Study};
 use crate::StudioError;
 use imitation::{Imitation, REPRESENTATION};
 use review::Fitted;
@@ -96,7 +96,7 @@ pub struct Channels {
 
 /// Starts the engine thread.
 pub fn spawn(settings: EngineSettings) -> Result<(EngineHandle, Channels), StudioError> {
-    let study = Study::create(&settings.study)?;
+    let study = Study::create(&settings.study).map_err(|e| StudioError::Config(e.to_string()))?;
     let (state_tx, state_rx) = watch::channel(Arc::<str>::from("{}"));
     let (session_tx, session_rx) = watch::channel(Arc::<str>::from("{}"));
     let (tx, rx) = mpsc::channel();
