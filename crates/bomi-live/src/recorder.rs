@@ -13,9 +13,10 @@
 //!
 //! What goes where:
 //!
-//! * frames on `/bomi/body` (and `/tf`): `time` and `receive_time` are the session time
-//!   at which the frame arrived, `source_time` the source's own timestamp (the frame's
-//!   time on the source clock when it sends none);
+//! * frames on `/bomi/body` (and `/tf`): `receive_time` is the session time at which
+//!   the frame arrived, `time` the session time at which it was processed (the time of
+//!   its command, the shaper's clock), `source_time` the source's own timestamp (the
+//!   frame's time on the source clock when it sends none);
 //! * commands on `/bomi/command` (every command sent, frames and ticks alike);
 //! * the shaper's state at every change as an event of kind `state` whose text is
 //!   the state (`armed`, `disarmed`, `failsafe (stale)`, …);
@@ -49,10 +50,13 @@ const IDLE_POLL: Duration = Duration::from_millis(250);
 
 /// One recorded item. Frames and commands are fixed-size (no heap); phases and events
 /// carry text, built only when they happen.
+// Frames are most of the items and boxing them would allocate on the frame path; the
+// queue's slots are allocated once, at their largest size.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug)]
 enum Item {
     Frame {
-        t: f64,
+        received: f64,
         source_time: f64,
         frame: BodyFrame,
     },
@@ -137,14 +141,14 @@ impl Recorder {
         }
     }
 
-    /// Records a body frame that arrived at session time `t` with the source's own
-    /// timestamp `source_time` (never blocks or allocates; dropped and counted when the
-    /// queue is full).
-    pub fn frame(&self, t: f64, frame: &BodyFrame, source_time: Option<f64>) {
+    /// Records a body frame that arrived at session time `received` and was processed
+    /// at `t` (the time of its command), with the source's own timestamp `source_time`
+    /// (never blocks or allocates; dropped and counted when the queue is full).
+    pub fn frame(&self, received: f64, t: f64, frame: &BodyFrame, source_time: Option<f64>) {
         let mut f = frame.clone();
         f.time = t;
         self.push(Item::Frame {
-            t,
+            received,
             source_time: source_time.unwrap_or(frame.time),
             frame: f,
         });
@@ -241,14 +245,14 @@ fn write_loop(
         };
         match item {
             Item::Frame {
-                t,
+                received,
                 source_time,
                 frame,
             } => {
                 w.write_frame(&RecordedFrame {
                     frame,
                     source_time,
-                    receive_time: t,
+                    receive_time: received,
                 })?;
             }
             Item::Command { t, d, u } => {
@@ -301,7 +305,7 @@ mod tests {
         let n = 5_000;
         for k in 0..n {
             let t = k as f64 * 0.01;
-            r.frame(t, &frame, Some(100.0 + t));
+            r.frame(t - 0.001, t, &frame, Some(100.0 + t));
             r.command(t, &[0.5, -0.5]);
         }
         r.command(1.0, &[1.0]); // wrong length: dropped
@@ -316,8 +320,8 @@ mod tests {
         assert_eq!(rec.frames.len() as u64, s.frames);
         assert_eq!(rec.commands.len() as u64, s.commands);
         if let Some(f) = rec.frames.first() {
-            assert!((f.source_time - f.receive_time - 100.0).abs() < 1e-9);
-            assert_eq!(f.frame.time, f.receive_time);
+            assert!((f.source_time - f.frame.time - 100.0).abs() < 1e-9);
+            assert!((f.frame.time - f.receive_time - 0.001).abs() < 1e-9);
         }
         assert!(rec.commands.iter().all(|c| c.values == [0.5, -0.5]));
     }
@@ -329,7 +333,8 @@ mod tests {
         let r = Recorder::create(&path, &meta(), 4096).unwrap();
         r.state(0.0, ShaperState::Armed);
         for k in 0..1000 {
-            r.frame(k as f64 * 0.004, &BodyFrame::empty(0.0), None);
+            let t = k as f64 * 0.004;
+            r.frame(t, t, &BodyFrame::empty(0.0), None);
         }
         assert_eq!(r.dropped(), 0);
         let s = r.finish().unwrap();

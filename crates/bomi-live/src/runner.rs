@@ -3,8 +3,9 @@
 //!
 //! 1. **Calibration**: for the first `calibration_s` seconds (default 1 s) the frames are
 //!    collected — the participant must be at rest — while safe values are sent; then the
-//!    neutral pose is their mean ([`Pipeline::calibrate`]). A window in which a needed
-//!    segment is never seen is reported and restarted.
+//!    neutral pose is their mean ([`Pipeline::calibrate`]), set on the first frame after
+//!    the window, which is then processed. A window in which a needed segment is never
+//!    seen is reported and restarted.
 //! 2. **Arming**: a sink that is *not* a real robot (stdout, udp, sim) is armed whenever
 //!    the shaper allows it, also again after a failsafe has recovered. A **real-robot**
 //!    sink is armed only if `arm` is set (the operator's explicit confirmation, `--arm`),
@@ -323,13 +324,17 @@ pub fn run(
         }
         let frame = source.next_frame(next_wait(pipeline, config, tick, t0))?;
         let t = start.elapsed().as_secs_f64();
+        let mut calibrated_now = false;
         let state = if pipeline.neutral().is_none() {
             if let Some(f) = &frame {
                 calib.push(f.frame.clone());
             }
-            if t - calib_start >= config.calibration_s && !calib.is_empty() {
+            // The window closes on a frame, which is then the first one processed, so
+            // that the shaper's recovery hold starts from it.
+            if t - calib_start >= config.calibration_s && !calib.is_empty() && frame.is_some() {
                 match pipeline.calibrate(&calib) {
                     Ok(()) => {
+                        calibrated_now = true;
                         journal.event(
                             t,
                             "calibrate",
@@ -351,7 +356,10 @@ pub fn run(
                 calib = Vec::new();
                 calib_start = t;
             }
-            pipeline.tick(t, &mut out)
+            match (&frame, calibrated_now) {
+                (Some(f), true) => pipeline.process(&f.frame, t, &mut out),
+                _ => pipeline.tick(t, &mut out),
+            }
         } else {
             match &frame {
                 Some(f) => pipeline.process(&f.frame, t, &mut out),
@@ -372,7 +380,7 @@ pub fn run(
                     .receive_time
                     .saturating_duration_since(start)
                     .as_secs_f64();
-                r.frame(t_recv, &f.frame, f.source_time);
+                r.frame(t_recv, t, &f.frame, f.source_time);
             }
             journal.phase(t, source.phase());
         }

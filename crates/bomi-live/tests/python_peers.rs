@@ -183,13 +183,15 @@ fn pymavlink_decodes_the_mavlink_sink() {
     );
     assert_eq!(msgs[0]["type"], 6);
     let mc = &msgs[1];
-    // forward 1.0 of ±2 → x 500; lateral 0.5 (left) of ±2 → y −250; vertical −0.75 of
-    // ±1.5 → −500 → throttle 500 − 250 = 250; yaw_rate 0.5 of ±π/2 → r 318.
+    // forward 1.0 of ±2 → x 500; lateral 0.5 (left) of ±2 → y −250 (y is positive to
+    // the right); vertical −0.75 of ±1.5 → −500 → throttle 500 − 250 = 250 (z is thrust,
+    // 0…1000, 500 = hold); yaw_rate 0.5 of ±π/2 (counter-clockwise, yaw left) → r −318
+    // (r is positive for yaw right, clockwise seen from above).
     assert_eq!(
         (mc["x"].as_i64(), mc["y"].as_i64()),
         (Some(500), Some(-250))
     );
-    assert_eq!((mc["z"].as_i64(), mc["r"].as_i64()), (Some(250), Some(318)));
+    assert_eq!((mc["z"].as_i64(), mc["r"].as_i64()), (Some(250), Some(-318)));
     assert_eq!(mc["target"], 7);
     let safe = &msgs[2];
     assert_eq!(

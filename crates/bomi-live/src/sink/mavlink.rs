@@ -9,8 +9,11 @@
 //!   each scaled by the DoF's largest magnitude `max(|min|, |max|)` to ±1000 and rounded:
 //!   `x` ← `pitch` (bomi's positive pitch is nose down = stick forward) or `forward`;
 //!   `y` ← `roll` (positive = bank right) or −`lateral` (bomi's lateral is positive to the
-//!   left, MAVLink's y to the right); `r` ← `yaw_rate` (positive = counter-clockwise seen
-//!   from above, as the MAVLink definition of `r` says); `z` ← `vertical` or `speed`, with
+//!   left, MAVLink's y to the right); `r` ← −`yaw_rate` (bomi's yaw rate is positive
+//!   counter-clockwise seen from above, z up; MAVLink's `r` is positive for yaw to the
+//!   right, clockwise seen from above, as QGroundControl sends it and PX4 and ArduPilot
+//!   read it — `common.xml` said the opposite until mavlink/mavlink#2398 corrected its
+//!   description to match them); `z` ← `vertical` or `speed`, with
 //!   `throttle=positive` (default, the PX4/ArduPilot stick convention) mapping −max…max
 //!   to 0…1000 (500 = hold), `throttle=symmetric` to −1000…1000. An axis with no DoF
 //!   is sent as `INT16_MAX`, "invalid" by the definition.
@@ -125,7 +128,7 @@ impl MavlinkSink {
                 .map(|i| (i, 1.0))
                 .or_else(|| dof(profile, &["lateral"]).map(|i| (i, -1.0))),
             dof(profile, &["vertical", "speed"]).map(|i| (i, 1.0)),
-            dof(profile, &["yaw_rate"]).map(|i| (i, 1.0)),
+            dof(profile, &["yaw_rate"]).map(|i| (i, -1.0)),
         ];
         let mut velocity = [0usize; 4];
         if mode == Mode::Velocity {

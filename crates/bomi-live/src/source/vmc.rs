@@ -137,6 +137,46 @@ pub fn unity_to_bomi_rotation(q: [f64; 4]) -> bomi_core::Result<Rotation> {
     quat_from_xyzw([-q[2], q[0], -q[1], q[3]])
 }
 
+/// A standing upper body as VMC bones (Unity frame, each local to its parent; metres,
+/// identity rotations): what the torso-hands and full-angles representations need. For
+/// senders in tests, benchmarks and tools.
+pub const STANDING_BONES: [(&str, [f32; 3]); 12] = [
+    ("Hips", [0.0, 1.0, 0.0]),
+    ("Spine", [0.0, 0.1, 0.0]),
+    ("Chest", [0.0, 0.2, 0.0]),
+    ("Head", [0.0, 0.35, 0.0]),
+    ("LeftShoulder", [-0.05, 0.15, 0.0]),
+    ("LeftUpperArm", [-0.1, 0.0, 0.0]),
+    ("LeftLowerArm", [-0.28, 0.0, 0.0]),
+    ("LeftHand", [-0.25, 0.0, 0.0]),
+    ("RightShoulder", [0.05, 0.15, 0.0]),
+    ("RightUpperArm", [0.1, 0.0, 0.0]),
+    ("RightLowerArm", [0.28, 0.0, 0.0]),
+    ("RightHand", [0.25, 0.0, 0.0]),
+];
+
+/// Encodes what a VMC performer sends for one frame (allocates: for senders in tests,
+/// benchmarks and tools, never the frame path): one OSC bundle with the root at the
+/// origin, every bone of `bones` (name, position, quaternion `[x, y, z, w]`, Unity
+/// frame, local to its parent) and the sender's clock `time` (`/VMC/Ext/T`).
+pub fn encode_frame(bones: &[(&str, [f32; 3], [f32; 4])], time: f32) -> Vec<u8> {
+    use crate::osc::encode::{bundle, message, Arg};
+    let pose = |name: &str, p: [f32; 3], q: [f32; 4]| {
+        let mut args = vec![Arg::Str(name.to_string())];
+        args.extend(p.iter().chain(&q).map(|&v| Arg::Float(v)));
+        args
+    };
+    let mut elements = vec![message(
+        "/VMC/Ext/Root/Pos",
+        &pose("root", [0.0; 3], [0.0, 0.0, 0.0, 1.0]),
+    )];
+    for &(name, p, q) in bones {
+        elements.push(message("/VMC/Ext/Bone/Pos", &pose(name, p, q)));
+    }
+    elements.push(message("/VMC/Ext/T", &[Arg::Float(time)]));
+    bundle(&elements)
+}
+
 #[derive(Debug, Clone, Copy)]
 struct BoneState {
     local: Pose,
