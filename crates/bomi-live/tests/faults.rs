@@ -191,7 +191,10 @@ fn proxy(
                         }
                     }
                     fw.valid += send.len() as u64;
-                    if fault.malformed_every.is_some_and(|m| seen.is_multiple_of(m)) {
+                    if fault
+                        .malformed_every
+                        .is_some_and(|m| seen.is_multiple_of(m))
+                    {
                         let (bad, nan) = malformed(injected);
                         injected += 1;
                         if nan {
