@@ -30,8 +30,18 @@
 //! | `fig4-synergy-coefficients.svg` | mean \|synergy coefficient\| per DoF and body variable |
 //! | `fig5-relevant-segments.svg` | body segments the reduced synergies use, per robot |
 //! | `fig6-inter-subject-variability.svg` | each participant's distance to the median synergy |
-//! | `fig7-teleoperation.svg` | closed-loop score per condition, per robot (Fig. 4; only with trials) |
-//! | `summary.json` | settings, every score and count above, and the records themselves |
+//! | `fig7-teleoperation.svg` | closed-loop score per condition, per robot, and per training run when there are several (Fig. 4; only with trials) |
+//! | `fig8-imitation.svg` | robot commands and body variables during one recording's imitation (Fig. 3A–B; only with a recording) |
+//! | `fig9-questionnaires.svg` | NASA-TLX per condition and robot, and the preferred interfaces (Fig. 5; only with answers) |
+//! | `summary.json` | settings, every score and count above, the statistics, the problems, and the records themselves |
+//!
+//! Under figures 1, 3, 6, 7 and 9 a statistics table compares the groups with the test
+//! their design calls for ([`compare_groups`]: paired → Wilcoxon signed-rank with the
+//! paired t-test, independent → Mann–Whitney U with Welch's t-test), effect sizes,
+//! p-values and Holm's adjustment over the table; the reason is stated under the table.
+//! A report of a study folder ([`write_study_report`]) also lists the study's problems.
+//!
+//! [`compare_groups`]: bomi_core::analysis::compare_groups
 //!
 //! Choices made where the brief is silent:
 //! * the *primary* representation — figures 1, 4 and 6 and the terminal table — is
@@ -48,8 +58,11 @@
 //! * figure 7 and its table show [`TrialRecord`]s when there are any: per robot, each
 //!   condition's score (the task's main metric, lower is better) as mean ± sd over the
 //!   trials with a score ([`trial_scores`]) and the share completed;
-//! * an empty record list writes a `report.html` that says there is nothing to show, a
-//!   `summary.json` with empty lists, and no figure.
+//! * figure numbers are fixed (a figure without data is left out, the others keep their
+//!   numbers); the comparisons' reference is `synergy-reduced` when present (the
+//!   interface the paper recommends), else the first method or condition;
+//! * no records, trials, answers or trace writes a `report.html` that says there is
+//!   nothing to show, a `summary.json` with empty lists, and no figure.
 
 mod figures;
 mod html;

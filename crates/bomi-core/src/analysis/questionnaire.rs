@@ -182,7 +182,7 @@ pub fn preference_counts(records: &[QuestionnaireRecord], robot: &str) -> Vec<(S
             None => counts.push((c.to_string(), 1)),
         }
     }
-    counts.sort_by(|a, b| b.1.cmp(&a.1));
+    counts.sort_by_key(|c| std::cmp::Reverse(c.1));
     counts
 }
 

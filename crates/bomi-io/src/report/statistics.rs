@@ -8,6 +8,9 @@ use bomi_core::analysis::{
 
 use super::View;
 
+/// Named groups of `(participant, value)` pairs.
+pub(crate) type Groups = Vec<(String, Vec<(String, f64)>)>;
+
 /// The condition or method other conditions are compared with, when present: the
 /// reduced synergy, the interface the paper recommends.
 const REFERENCE: &str = "synergy-reduced";
@@ -44,12 +47,7 @@ fn reference<'n>(names: &[&'n str]) -> Option<&'n str> {
 }
 
 /// Compares `a` with every other group, in the order given; Holm over all rows.
-fn against_reference(
-    block: &str,
-    groups: &[(String, Vec<(String, f64)>)],
-    reference_name: &str,
-    rows: &mut Vec<StatRow>,
-) {
+fn against_reference(block: &str, groups: &Groups, reference_name: &str, rows: &mut Vec<StatRow>) {
     let Some((_, a)) = groups.iter().find(|(n, _)| n == reference_name) else {
         return;
     };
@@ -107,7 +105,7 @@ pub(crate) fn methods(view: &View) -> StatsTable {
         &[("clean", false)]
     };
     for &(block, noisy) in blocks {
-        let groups: Vec<(String, Vec<(String, f64)>)> = view
+        let groups: Groups = view
             .methods
             .iter()
             .map(|m| {
@@ -155,7 +153,7 @@ pub(crate) fn representations(view: &View) -> StatsTable {
     let method = view.synergy;
     let mut rows = vec![];
     for robot in &view.robots {
-        let groups: Vec<(String, Vec<(String, f64)>)> = view
+        let groups: Groups = view
             .representations
             .iter()
             .map(|rep| {
@@ -219,7 +217,7 @@ pub(crate) fn trials(view: &View) -> StatsTable {
     let mut rows = vec![];
     for r in view.trial_rows() {
         let conditions: Vec<&str> = r.scores.iter().map(|s| s.condition.as_str()).collect();
-        let groups: Vec<(String, Vec<(String, f64)>)> = conditions
+        let groups: Groups = conditions
             .iter()
             .map(|c| {
                 let values = view

@@ -14,6 +14,7 @@ use super::figures::{
     anchored, bar_chart, draw_title, font, keyed, legend, nice_step, no_data, render, robot_colour,
     ticks, Area, Bar, BarChart, DrawResult, Figure, AXIS, GRID, MUTED, W,
 };
+use super::statistics::Groups;
 use super::{fmt_dec, ReportError, View};
 
 /// A light fill for the manoeuvre bands.
@@ -276,7 +277,7 @@ fn ordered<'c>(names: impl Iterator<Item = &'c str>) -> Vec<&'c str> {
 pub(crate) fn questionnaires(view: &View) -> Result<Figure, ReportError> {
     let file = "fig9-questionnaires.svg";
     let robots = view.questionnaire_robots();
-    let tlx: Vec<(&str, Vec<(String, Vec<(String, f64)>)>)> = robots
+    let tlx: Vec<(&str, Groups)> = robots
         .iter()
         .map(|r| (*r, tlx_scores(view.questionnaires, r)))
         .collect();
