@@ -11,6 +11,9 @@
 //!   second table (`clean<TAB>noisy` per manifest line). Parallel over (dataset, method).
 //! * `bomi-bench compare TABLE…` — [`bomi_core::eval::compare`] exactly as `bomi evaluate`
 //!   calls it (leave-one-repetition-out, bomi's own seeded noise), data in memory.
+//! * `bomi-bench read motive|table FILE` — reads a Motive CSV export or a feature table
+//!   `--repeats` times with bomi's reader (file read included), for
+//!   `bench/compare_pandas.py`; median and every time.
 //! * `bomi-bench bandwidth` — memory read bandwidth: a sum over a large `f64` array, best
 //!   of several passes, on one thread and on all of the pool's threads.
 //!
@@ -91,6 +94,16 @@ enum Command {
         #[arg(long, default_value_t = 3)]
         repeats: usize,
     },
+    /// Read a file with bomi's reader, several times; median time per read.
+    Read {
+        /// The reader: `motive` (Motive CSV export) or `table` (feature table).
+        format: ReadFormat,
+        /// The file.
+        file: PathBuf,
+        /// Timed reads (after one untimed read).
+        #[arg(long, default_value_t = 7)]
+        repeats: usize,
+    },
     /// Memory read bandwidth: sum over an array of `f64`.
     Bandwidth {
         /// Size of the array, MiB.
@@ -140,10 +153,56 @@ fn main() -> Result<()> {
             seed,
             repeats.max(1),
         )?,
+        Command::Read {
+            format,
+            file,
+            repeats,
+        } => read_cmd(format, &file, repeats.max(1))?,
         Command::Bandwidth { mib, repeats } => bandwidth(mib.max(1), repeats.max(1)),
     };
     println!("{}", serde_json::to_string_pretty(&out)?);
     Ok(())
+}
+
+/// The readers `bomi-bench read` times.
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+enum ReadFormat {
+    /// A Motive CSV export ([`bomi_io::motive::read_motive_csv`]).
+    Motive,
+    /// A feature table ([`bomi_io::table::read_dataset`]).
+    Table,
+}
+
+/// Reads `file` once untimed, then `repeats` times timed; the shape read and the times.
+fn read_cmd(format: ReadFormat, file: &Path, repeats: usize) -> Result<Value> {
+    let once = || -> Result<(usize, usize)> {
+        Ok(match format {
+            ReadFormat::Motive => {
+                let options = bomi_io::motive::MotiveOptions::default();
+                let take = bomi_io::motive::read_motive_csv(file, &options)
+                    .with_context(|| format!("reading {}", file.display()))?;
+                (take.time.len(), take.bodies.len() + take.markers.len())
+            }
+            ReadFormat::Table => {
+                let ds = read(file)?;
+                (ds.len(), ds.n_features())
+            }
+        })
+    };
+    let (rows, columns) = once()?;
+    let mut times = Vec::with_capacity(repeats);
+    for _ in 0..repeats {
+        let (t, r) = timed(&once);
+        black_box(r?);
+        times.push(t);
+    }
+    Ok(json!({
+        "file": file.display().to_string(),
+        "rows": rows,
+        "assets_or_features": columns,
+        "median_s": median(&times),
+        "times_s": times,
+    }))
 }
 
 /// The methods named in `list`, each with its defaults except the lasso's tolerance.

@@ -28,6 +28,7 @@
 pub mod bids;
 pub mod bvh;
 pub mod c3d;
+mod decimal;
 pub mod mocap;
 pub mod motive;
 pub mod poses;

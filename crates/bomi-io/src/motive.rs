@@ -71,7 +71,7 @@
 //!
 //! Rows are split at commas in one pass, and plain decimals take an exact fast path
 //! (`m / 10ᵏ` with both terms exact, so the result is bit-identical to
-//! [`str::parse`]). Files of more than 16 384 rows are parsed in chunks on scoped
+//! [`str::parse`]; see `decimal.rs`). Files of more than 16 384 rows are parsed in chunks on scoped
 //! threads, one per core (at most 16); the take and the error reported (the first in
 //! file order) are the same as a sequential parse gives.
 
@@ -80,6 +80,7 @@ use std::path::Path;
 
 use bomi_core::geometry::{quat_from_xyzw, rotation_from_euler, EulerOrder, Pose, Rotation, Vec3};
 
+use crate::decimal::{fast_decimal, parse_f64};
 use crate::mocap::{
     decode_text, describe_axes, describe_scale, read_bytes, AxisConversion, ImportError,
     MarkerTrack, MocapTake, RigidBodyTrack,
@@ -899,10 +900,7 @@ impl Parser<'_> {
         if s.is_empty() {
             return Ok(None);
         }
-        if let Some(v) = fast_decimal(s.as_bytes()) {
-            return Ok(Some(v));
-        }
-        match s.parse::<f64>() {
+        match parse_f64(s) {
             Ok(v) if v.is_finite() => Ok(Some(v)),
             r => Err(self.cell_err(
                 line,
@@ -937,53 +935,6 @@ impl Parser<'_> {
     }
 }
 
-/// Exact powers of ten as `f64` (every one up to 10²² is representable).
-const POW10: [f64; 23] = [
-    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
-    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
-];
-
-/// The fast path for the plain decimals exports are made of (`-830.793884`): an
-/// optional sign, digits and at most one `.`, at most 15 significant digits and 22
-/// decimals. The digits form an integer `m < 2⁵³` and the value is `m / 10ᵏ`: both
-/// exact in `f64`, so the one division is correctly rounded and the result is exactly
-/// what [`str::parse`] gives. Anything else (exponents, more digits) returns `None` and
-/// takes the general parser.
-fn fast_decimal(s: &[u8]) -> Option<f64> {
-    let (neg, digits) = match s.first()? {
-        b'-' => (true, &s[1..]),
-        b'+' => (false, &s[1..]),
-        _ => (false, s),
-    };
-    let mut mant: u64 = 0;
-    let mut n = 0u32;
-    let mut decimals = 0usize;
-    let mut dot = false;
-    for &c in digits {
-        match c {
-            b'0'..=b'9' => {
-                if n >= 15 {
-                    return None;
-                }
-                mant = mant * 10 + u64::from(c - b'0');
-                if mant > 0 {
-                    n += 1;
-                }
-                if dot {
-                    decimals += 1;
-                }
-            }
-            b'.' if !dot => dot = true,
-            _ => return None,
-        }
-    }
-    if digits.len() == usize::from(dot) || decimals >= POW10.len() {
-        return None;
-    }
-    let v = mant as f64 / POW10[decimals];
-    Some(if neg { -v } else { v })
-}
-
 /// The rotation of Euler angles given per axis (`deg[0]` about x, `deg[1]` about y,
 /// `deg[2]` about z, degrees), composed intrinsically in `order`.
 fn euler_rotation(order: EulerOrder, deg: &Vec3) -> Rotation {
@@ -995,56 +946,6 @@ fn euler_rotation(order: EulerOrder, deg: &Vec3) -> Rotation {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn fast_decimal_equals_std_parse() {
-        for s in [
-            "0",
-            "-0",
-            "1",
-            "-830.793884",
-            "0.000035",
-            "2659.741943",
-            "120.000000",
-            ".5",
-            "5.",
-            "+3.25",
-            "123456789012345",
-            "0.1234567890123456789012",
-            "1e5",
-            "",
-            ".",
-            "-",
-            "1.2.3",
-            "12a",
-            "1234567890123456",
-        ] {
-            let fast = fast_decimal(s.as_bytes());
-            let std = s.parse::<f64>().ok();
-            if let Some(v) = fast {
-                assert_eq!(Some(v.to_bits()), std.map(f64::to_bits), "{s}");
-            }
-        }
-        assert!(fast_decimal(b"1e5").is_none());
-        assert!(fast_decimal(b".").is_none());
-        assert!(fast_decimal(b"-").is_none());
-        assert!(fast_decimal(b"1234567890123456").is_none());
-    }
-
-    proptest::proptest! {
-        #[test]
-        fn fast_decimal_matches_std_on_random_decimals(
-            neg in proptest::bool::ANY,
-            int in 0u64..10_000_000_000,
-            frac in "[0-9]{0,12}",
-        ) {
-            let s = format!("{}{int}.{frac}", if neg { "-" } else { "" });
-            let std = s.parse::<f64>().unwrap();
-            if let Some(v) = fast_decimal(s.as_bytes()) {
-                proptest::prop_assert_eq!(v.to_bits(), std.to_bits(), "{}", s);
-            }
-        }
-    }
 
     #[test]
     fn quoted_cells() {

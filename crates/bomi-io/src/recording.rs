@@ -31,18 +31,24 @@
 //!
 //! # Crash safety
 //!
-//! [`RecordingWriter`] closes the open chunk before a message whose time is at least
+//! [`RecordingWriter`] hands each message to a writer thread of its own, which encodes,
+//! compresses, writes and syncs the chunks: the calling thread (a live session's
+//! recording thread) only copies the message into a bounded queue. The open chunk is
+//! closed before a message whose time is at least half of
 //! [`WriterOptions::chunk_duration_s`] (default 1 s) after the chunk's first message, when
-//! the chunk reaches [`WriterOptions::chunk_size`] bytes, or when a second of wall-clock
-//! time has passed since it opened; each closed chunk is written through to the
-//! operating system at once (and `fsync`ed when [`WriterOptions::sync`] is set). A
-//! process killed at any moment leaves a file whose complete chunks hold everything but
-//! the open chunk: at most the last second. The metadata, the protocol and the channel
-//! definitions are on disk when [`RecordingWriter::create`] returns. The wall-clock
-//! check runs when a message is written, so a live recorder whose source goes quiet
-//! calls [`RecordingWriter::flush`] itself. [`RecordingWriter::finish`] writes the
-//! summary (statistics, chunk, attachment and metadata indexes) and the footer; a writer
-//! dropped without `finish` (a panic unwinding) still writes them on drop, when it can.
+//! it has been open that long on the wall clock, or when it reaches
+//! [`WriterOptions::chunk_size`] bytes; each closed chunk is written through to the
+//! operating system (and `fsync`ed when [`WriterOptions::sync`] is set), and the calling
+//! thread makes sure that it has been before it closes the next one. A process killed
+//! at any moment therefore leaves a file whose complete chunks hold everything but at
+//! most the last `chunk_duration_s`: the last second. The metadata, the protocol and the
+//! channel definitions are on disk when [`RecordingWriter::create`] returns. The
+//! wall-clock check runs when a message is written, so a live recorder whose source goes
+//! quiet calls [`RecordingWriter::flush`] itself (it returns once everything is on
+//! disk). An error the writer thread meets is returned by the next call on the writer.
+//! [`RecordingWriter::finish`] writes the summary (statistics, chunk, attachment and
+//! metadata indexes) and the footer; a writer dropped without `finish` (a panic
+//! unwinding) still writes them on drop, when it can.
 //! Chunks are zstd-compressed by default (level 1, about tenfold on this JSON;
 //! [`RecordingCompression::None`] is the fastest to write); each chunk is compressed on
 //! its own, so compression does not widen what a crash loses.
@@ -84,6 +90,9 @@ use nalgebra::{Quaternion, UnitQuaternion};
 use thiserror::Error;
 
 use crate::mocap::{GapStats, MocapTake, RigidBodyTrack};
+
+mod worker;
+use worker::{Encoding, Worker};
 
 /// Topic of the body frames.
 pub const TOPIC_BODY: &str = "/bomi/body";
@@ -1120,9 +1129,10 @@ pub enum RecordingCompression {
 pub struct WriterOptions {
     /// Chunk compression (default zstd).
     pub compression: RecordingCompression,
-    /// A chunk is closed before a message this many seconds (recording time) after the
-    /// chunk's first message, and when it has been open this long on the wall clock
-    /// (default 1 s): a crash loses at most this much.
+    /// What a crash may lose, seconds (default 1 s): a chunk is closed before a message
+    /// half this long (recording time) after the chunk's first message, and when it has
+    /// been open half this long on the wall clock, and written through before the next
+    /// chunk closes.
     pub chunk_duration_s: f64,
     /// A chunk is closed once its messages reach this many bytes (default 1 MiB).
     pub chunk_size: usize,
@@ -1210,18 +1220,12 @@ struct ChannelIds {
 /// ```
 pub struct RecordingWriter {
     path: PathBuf,
-    inner: mcap::Writer<BufWriter<File>>,
-    file: File,
+    worker: Worker,
     options: WriterOptions,
-    ids: ChannelIds,
-    seq: [u32; 5],
     dofs: Vec<String>,
-    start_ns: u64,
-    buf: Vec<u8>,
-    poses: PoseText,
     chunk_start: Option<f64>,
     chunk_opened: Instant,
-    chunk_bytes: usize,
+    /// Messages written (the writer thread counts the chunks).
     summary: WriteSummary,
 }
 
@@ -1236,7 +1240,7 @@ impl fmt::Debug for RecordingWriter {
 
 impl RecordingWriter {
     /// Creates the file and writes the metadata, the protocol and the channel
-    /// definitions, flushed to disk before it returns.
+    /// definitions, flushed to disk before it returns, and starts the writer thread.
     ///
     /// Errors: the file exists and [`WriterOptions::overwrite`] is off; it cannot be
     /// created or written; the metadata cannot be serialised.
@@ -1320,24 +1324,24 @@ impl RecordingWriter {
             })
         })()
         .map_err(mcap_err)?;
+        let encoding = Encoding {
+            ids,
+            dofs: dofs.clone(),
+            start_ns: meta.start_unix_ns,
+            frame_transforms: options.frame_transforms,
+            sync: options.sync,
+            chunk_size: options.chunk_size,
+        };
         let mut w = RecordingWriter {
             path: path.to_path_buf(),
-            inner,
-            file: sync_handle,
+            worker: Worker::start(path, inner, sync_handle, encoding)?,
             options: options.clone(),
-            ids,
-            seq: [0; 5],
             dofs,
-            start_ns: meta.start_unix_ns,
-            buf: Vec::with_capacity(4096),
-            poses: PoseText::default(),
             chunk_start: None,
             chunk_opened: Instant::now(),
-            chunk_bytes: 0,
             summary: WriteSummary::default(),
         };
         w.flush()?;
-        w.summary.chunks = 0;
         Ok(w)
     }
 
@@ -1353,41 +1357,34 @@ impl RecordingWriter {
 
     /// What has been written so far.
     pub fn summary(&self) -> WriteSummary {
-        self.summary
+        WriteSummary {
+            chunks: self.worker.chunks(),
+            ..self.summary
+        }
     }
 
     /// Closes the open chunk (if any) and writes it through to the operating system
-    /// (and to the disk with [`WriterOptions::sync`]). A live recorder calls this when no
-    /// message has come for a while, so that idle periods are on disk too.
+    /// (and to the disk with [`WriterOptions::sync`]); returns once that is done. A live
+    /// recorder calls this when no message has come for a while, so that idle periods
+    /// are on disk too.
     pub fn flush(&mut self) -> Result<(), RecordingError> {
-        self.inner
-            .flush()
-            .map_err(|e| RecordingError::mcap(&self.path, "write", e))?;
-        if self.options.sync {
-            self.file
-                .sync_data()
-                .map_err(|e| RecordingError::io(&self.path, "write", e))?;
-        }
-        if self.chunk_start.is_some() {
-            self.summary.chunks += 1;
-        }
+        self.worker.flush()?;
         self.chunk_start = None;
-        self.chunk_bytes = 0;
         Ok(())
     }
 
-    /// Closes the open chunk when the message at `t` would make it span too long, or it
-    /// is too big or too old; opens the chunk clock otherwise.
+    /// Closes the open chunk when the message at `t` would make it span half the chunk
+    /// duration, or it has been open that long; opens the chunk clock otherwise. (The
+    /// writer thread closes chunks that grow too big.) Each close waits for the one
+    /// before it to be written through, so everything older than the chunk duration is.
     fn before_message(&mut self, t: f64) -> Result<(), RecordingError> {
-        match self.chunk_start {
-            None => {}
-            Some(t0) => {
-                let span = t.is_finite() && t - t0 >= self.options.chunk_duration_s;
-                let old =
-                    self.chunk_opened.elapsed().as_secs_f64() >= self.options.chunk_duration_s;
-                if span || old || self.chunk_bytes >= self.options.chunk_size {
-                    self.flush()?;
-                }
+        if let Some(t0) = self.chunk_start {
+            let half = 0.5 * self.options.chunk_duration_s;
+            let span = t.is_finite() && t - t0 >= half;
+            let old = self.chunk_opened.elapsed().as_secs_f64() >= half;
+            if span || old {
+                self.worker.close()?;
+                self.chunk_start = None;
             }
         }
         if self.chunk_start.is_none() {
@@ -1397,41 +1394,10 @@ impl RecordingWriter {
         Ok(())
     }
 
-    /// Writes the message in `self.buf` on channel `slot`.
-    fn put(
-        &mut self,
-        slot: usize,
-        channel_id: u16,
-        log_s: f64,
-        publish_s: f64,
-    ) -> Result<(), RecordingError> {
-        let header = records::MessageHeader {
-            channel_id,
-            sequence: self.seq[slot],
-            log_time: stamp_ns(self.start_ns, log_s),
-            publish_time: stamp_ns(self.start_ns, publish_s),
-        };
-        self.seq[slot] = self.seq[slot].wrapping_add(1);
-        self.chunk_bytes += self.buf.len() + 31;
-        self.inner
-            .write_to_known_channel(&header, &self.buf)
-            .map_err(|e| RecordingError::mcap(&self.path, "write", e))
-    }
-
     /// Writes a body frame (and its Foxglove transforms).
     pub fn write_frame(&mut self, f: &RecordedFrame) -> Result<(), RecordingError> {
         self.before_message(f.frame.time)?;
-        self.poses.render(&f.frame);
-        let mut buf = std::mem::take(&mut self.buf);
-        encode_body(&mut buf, f, &self.poses);
-        self.buf = buf;
-        self.put(0, self.ids.body, f.receive_time, f.frame.time)?;
-        if self.options.frame_transforms {
-            let mut buf = std::mem::take(&mut self.buf);
-            encode_tf(&mut buf, &f.frame, self.start_ns, &self.poses);
-            self.buf = buf;
-            self.put(1, self.ids.tf, f.receive_time, f.frame.time)?;
-        }
+        self.worker.frame(f)?;
         self.summary.frames += 1;
         Ok(())
     }
@@ -1454,10 +1420,7 @@ impl RecordingWriter {
             ));
         }
         self.before_message(c.time)?;
-        let mut buf = std::mem::take(&mut self.buf);
-        encode_command(&mut buf, &self.dofs, c);
-        self.buf = buf;
-        self.put(2, self.ids.command, c.time, c.time)?;
+        self.worker.command(c)?;
         self.summary.commands += 1;
         Ok(())
     }
@@ -1465,10 +1428,7 @@ impl RecordingWriter {
     /// Writes a phase mark.
     pub fn write_phase(&mut self, p: &PhaseMark) -> Result<(), RecordingError> {
         self.before_message(p.time)?;
-        let mut buf = std::mem::take(&mut self.buf);
-        encode_phase(&mut buf, &self.dofs, p);
-        self.buf = buf;
-        self.put(3, self.ids.phase, p.time, p.time)?;
+        self.worker.phase(p)?;
         self.summary.phases += 1;
         Ok(())
     }
@@ -1476,27 +1436,29 @@ impl RecordingWriter {
     /// Writes an event.
     pub fn write_event(&mut self, e: &Event) -> Result<(), RecordingError> {
         self.before_message(e.time)?;
-        let mut buf = std::mem::take(&mut self.buf);
-        encode_event(&mut buf, e);
-        self.buf = buf;
-        self.put(4, self.ids.event, e.time, e.time)?;
+        self.worker.event(e)?;
         self.summary.events += 1;
+        Ok(())
+    }
+
+    /// Sets the DoF names commands are written with (the recording's own, when they
+    /// differ from the metadata's).
+    fn set_dofs(&mut self, dofs: Vec<String>) -> Result<(), RecordingError> {
+        self.worker.dofs(dofs.clone())?;
+        self.dofs = dofs;
         Ok(())
     }
 
     /// Closes the last chunk, writes the summary section and the footer, and flushes the
     /// file to disk.
     pub fn finish(mut self) -> Result<WriteSummary, RecordingError> {
-        if self.chunk_start.is_some() {
-            self.summary.chunks += 1;
-        }
-        self.inner
+        let (mut inner, sync) = self.worker.stop()?;
+        let summary = self.summary();
+        inner
             .finish()
             .map_err(|e| RecordingError::mcap(&self.path, "write", e))?;
         let path = self.path.clone();
-        let summary = self.summary;
-        let sync = self.file;
-        let mut out = self.inner.into_inner();
+        let mut out = inner.into_inner();
         out.flush()
             .map_err(|e| RecordingError::io(&path, "write", e))?;
         drop(out);
@@ -1530,8 +1492,8 @@ pub fn write_recording(
     options: &WriterOptions,
 ) -> Result<WriteSummary, RecordingError> {
     let mut w = RecordingWriter::create(path, &rec.meta, options)?;
-    if !rec.dofs.is_empty() {
-        w.dofs = rec.dofs.clone();
+    if !rec.dofs.is_empty() && rec.dofs != w.dofs {
+        w.set_dofs(rec.dofs.clone())?;
     }
     let (mut f, mut c, mut p, mut e) = (0, 0, 0, 0);
     let key = |t: f64| if t.is_nan() { f64::INFINITY } else { t };

@@ -48,6 +48,7 @@ use std::fs::File;
 use std::io::{self, BufWriter, Write as _};
 use std::path::{Path, PathBuf};
 
+use crate::decimal::parse_f64;
 use bomi_core::dataset::{Dataset, DatasetParts};
 use bomi_core::protocol::{Phase, Sign};
 use bomi_core::CoreError;
@@ -854,7 +855,7 @@ fn parse_number(cell: &str) -> Result<f64, CellProblem> {
     if cell.is_empty() {
         return Err(CellProblem::Missing);
     }
-    match cell.parse::<f64>() {
+    match parse_f64(cell) {
         Ok(v) if v.is_finite() => Ok(v),
         Ok(_) => Err(CellProblem::NotFinite),
         Err(_) => Err(CellProblem::NotANumber),

@@ -1,0 +1,214 @@
+//! Decimal text to `f64`, bit-identical to [`str::parse`], with a fast path for the
+//! plain decimals motion-capture exports and feature tables are made of.
+//!
+//! The fast path (Clinger's): an optional sign, digits with at most one `.`, and an
+//! optional exponent `e`/`E` with an optional sign. When the digits form an integer
+//! `m ≤ 2⁵³` and the value is `m · 10ᵏ` with `|k| ≤ 22`, both `m` and `10^|k|` are exact
+//! in `f64`, so the one multiplication or division is correctly rounded: the result is
+//! exactly what [`str::parse`] gives. Anything else (more digits, larger exponents,
+//! `inf`, `nan`, stray characters) goes to [`str::parse`].
+
+/// Exact powers of ten as `f64` (every one up to 10²² is representable).
+const POW10: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+];
+
+/// The largest integer every smaller one of which is exact in `f64`.
+const MAX_EXACT: u64 = 1 << 53;
+
+/// The fast path: `Some` only where the value is certainly what [`str::parse`] gives.
+pub(crate) fn fast_decimal(s: &[u8]) -> Option<f64> {
+    let (neg, rest) = match s.first()? {
+        b'-' => (true, &s[1..]),
+        b'+' => (false, &s[1..]),
+        _ => (false, s),
+    };
+    let mut mant: u64 = 0;
+    let mut significant = 0u32;
+    let mut digits = 0usize;
+    let mut decimals = 0i32;
+    let mut dot = false;
+    let mut i = 0;
+    while let Some(&c) = rest.get(i) {
+        match c {
+            b'0'..=b'9' => {
+                // 19 significant digits cannot overflow a u64; more leave the fast path.
+                if significant >= 19 {
+                    return None;
+                }
+                mant = mant * 10 + u64::from(c - b'0');
+                if mant > 0 {
+                    significant += 1;
+                }
+                digits += 1;
+                if dot {
+                    decimals += 1;
+                }
+            }
+            b'.' if !dot => dot = true,
+            b'e' | b'E' => break,
+            _ => return None,
+        }
+        i += 1;
+    }
+    if digits == 0 || mant > MAX_EXACT {
+        return None;
+    }
+    let mut exp10 = -decimals;
+    if i < rest.len() {
+        // An exponent: `e`, an optional sign, one to four digits.
+        let e = &rest[i + 1..];
+        let (eneg, edigits) = match e.first()? {
+            b'-' => (true, &e[1..]),
+            b'+' => (false, &e[1..]),
+            _ => (false, e),
+        };
+        if edigits.is_empty() || edigits.len() > 4 {
+            return None;
+        }
+        let mut x = 0i32;
+        for &c in edigits {
+            if !c.is_ascii_digit() {
+                return None;
+            }
+            x = x * 10 + i32::from(c - b'0');
+        }
+        exp10 += if eneg { -x } else { x };
+    }
+    let p = *POW10.get(exp10.unsigned_abs() as usize)?;
+    let v = if exp10 < 0 {
+        mant as f64 / p
+    } else {
+        mant as f64 * p
+    };
+    Some(if neg { -v } else { v })
+}
+
+/// Parses a number exactly as [`str::parse::<f64>`] does (the same values, bit for bit,
+/// and the same texts refused), faster on plain decimals.
+pub(crate) fn parse_f64(s: &str) -> Result<f64, std::num::ParseFloatError> {
+    match fast_decimal(s.as_bytes()) {
+        Some(v) => Ok(v),
+        None => s.parse::<f64>(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// `fast_decimal` either declines or agrees with the standard parser, bit for bit.
+    fn agrees(s: &str) -> Result<(), TestCaseError> {
+        if let Some(v) = fast_decimal(s.as_bytes()) {
+            let std = s.parse::<f64>();
+            prop_assert!(
+                std.is_ok(),
+                "fast path accepts `{}`, str::parse refuses it",
+                s
+            );
+            prop_assert_eq!(v.to_bits(), std.unwrap().to_bits(), "`{}`", s);
+        }
+        let ours = parse_f64(s).map(f64::to_bits).map_err(|_| ());
+        let std = s.parse::<f64>().map(f64::to_bits).map_err(|_| ());
+        prop_assert_eq!(ours, std, "`{}`", s);
+        Ok(())
+    }
+
+    #[test]
+    fn fixed_cases_agree_with_std() {
+        for s in [
+            "0",
+            "-0",
+            "+0",
+            "1",
+            "-830.793884",
+            "0.000035",
+            "2659.741943",
+            "120.000000",
+            ".5",
+            "5.",
+            "+3.25",
+            "123456789012345",
+            "9007199254740992",
+            "9007199254740993",
+            "0.1234567890123456789012",
+            "1e5",
+            "1E5",
+            "1e+5",
+            "1.5e-7",
+            "2.5e22",
+            "2.5e23",
+            "5e-324",
+            "1e-400",
+            "1e400",
+            "0.0034558419206478603",
+            "1e",
+            "e5",
+            ".e5",
+            "5.e3",
+            "1e-",
+            "1e+",
+            "",
+            ".",
+            "-",
+            "+",
+            "1.2.3",
+            "12a",
+            "1234567890123456",
+            "12345678901234567890",
+            "inf",
+            "-inf",
+            "NaN",
+            " 1",
+            "1 ",
+            "0x10",
+        ] {
+            agrees(s).unwrap();
+        }
+        // The common cases do take the fast path.
+        assert_eq!(fast_decimal(b"-830.793884"), Some(-830.793884));
+        assert_eq!(fast_decimal(b"1.5e-7"), Some(1.5e-7));
+        assert!(fast_decimal(b"0.0034558419206478603").is_none());
+    }
+
+    proptest! {
+        #[test]
+        fn random_decimals_agree_with_std(
+            neg in proptest::bool::ANY,
+            int in 0u64..10_000_000_000,
+            frac in "[0-9]{0,12}",
+        ) {
+            agrees(&format!("{}{int}.{frac}", if neg { "-" } else { "" }))?;
+        }
+
+        #[test]
+        fn shortest_representations_agree_with_std(bits in proptest::num::u64::ANY) {
+            let v = f64::from_bits(bits);
+            agrees(&v.to_string())?;
+            agrees(&format!("{v:e}"))?;
+            if v.is_finite() {
+                agrees(ryu::Buffer::new().format_finite(v))?;
+            }
+        }
+
+        #[test]
+        fn exponent_forms_agree_with_std(
+            mant in 0u64..100_000_000_000_000_000,
+            dot in 0usize..18,
+            exp in -40i32..40,
+            upper in proptest::bool::ANY,
+        ) {
+            let digits = mant.to_string();
+            let k = dot.min(digits.len());
+            let e = if upper { 'E' } else { 'e' };
+            agrees(&format!("{}.{}{e}{exp}", &digits[..k], &digits[k..]))?;
+        }
+
+        #[test]
+        fn arbitrary_texts_agree_with_std(s in "[-+0-9.eE]{0,12}") {
+            agrees(&s)?;
+        }
+    }
+}
