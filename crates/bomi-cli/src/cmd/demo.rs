@@ -145,6 +145,10 @@ pub fn run(args: DemoArgs) -> Result<()> {
         ),
         settings: vec![
             ("study folder".into(), study.root().display().to_string()),
+            (
+                "recordings stored".into(),
+                format!("those of the first {} participant(s)", args.recordings.min(config.participants)),
+            ),
             ("participants".into(), config.participants.to_string()),
             (
                 "robots".into(),
@@ -181,7 +185,7 @@ pub fn run(args: DemoArgs) -> Result<()> {
         ],
         notes: vec![
             "The participants are synthetic (bomi-sim): their strategies, noise and lags are drawn from published human-motor and motion-capture figures, never tuned for a method.".into(),
-            "The trials are teleoperation in silico: the virtual participant drives the simulated robot through the BoMI or the remote controller.".into(),
+            "Teleoperation in silico: in the trials, the virtual participant drives the simulated robot through the BoMI or the remote controller.".into(),
             "The questionnaire answers are synthetic too: they follow each trial's outcome (a worse trial, higher NASA-TLX ratings) with noise, so that the report has answers to show; they say nothing about how people rate the interfaces.".into(),
         ],
     };
