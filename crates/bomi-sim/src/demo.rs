@@ -289,39 +289,56 @@ fn job(
 /// The record of one trial: its main metric as [`TrialRecord::score`] defines it.
 pub fn trial_record(participant: &str, condition: &str, r: &TrialResult) -> TrialRecord {
     let s = &r.summary;
-    let (score, score_name, hits, targets) = match &s.metrics {
+    record_of(participant, &s.robot, condition, &s.metrics, s.duration_s)
+}
+
+/// The record of a trial of `robot` from its task metrics and the time it ran
+/// (`time_s`), with its main metric as [`TrialRecord::score`] defines it: for the
+/// first-crossing gates (fixed-wing) the mean distance from the gate centres; else the
+/// total time, or the time run when the task was not completed.
+pub fn record_of(
+    participant: &str,
+    robot: &str,
+    condition: &str,
+    metrics: &TaskMetrics,
+    time_s: f64,
+) -> TrialRecord {
+    let (score, score_name, hits, targets, task) = match metrics {
         TaskMetrics::Gates(m) => match m.rule {
             GateRule::FirstCrossing => (
                 m.mean_distance_m,
                 "mean distance to gate centre (m)",
                 m.hits,
                 m.gates.len(),
+                TaskKind::Gates,
             ),
             GateRule::PassInside => (
-                Some(m.total_time_s.unwrap_or(s.duration_s)),
+                Some(m.total_time_s.unwrap_or(time_s)),
                 "total time (s)",
                 m.hits,
                 m.gates.len(),
+                TaskKind::Gates,
             ),
         },
         TaskMetrics::Peg(m) => (
-            Some(m.total_time_s.unwrap_or(s.duration_s)),
+            Some(m.total_time_s.unwrap_or(time_s)),
             "total time (s)",
             m.completed,
             m.holes.len(),
+            TaskKind::Peg,
         ),
     };
     TrialRecord {
         participant: participant.to_string(),
-        robot: s.robot.clone(),
+        robot: robot.to_string(),
         condition: condition.to_string(),
-        task: s.task.name().to_string(),
-        completed: s.completed,
+        task: task.name().to_string(),
+        completed: metrics.completed(),
         score,
         score_name: score_name.to_string(),
         hits,
         targets,
-        time_s: s.duration_s,
+        time_s,
     }
 }
 

@@ -242,21 +242,7 @@ pub fn run_trial_with(
     let n_max = n_f as usize;
     let dt = 1.0 / rate;
 
-    let mut robot = SimRobot::for_profile(profile)?;
-    task.check_robot(robot.kind())?;
-    match (task, &mut robot) {
-        (Task::Gates(c), SimRobot::FixedWing(fw)) => {
-            fw.set_start(c.start_position(), c.start_yaw())?
-        }
-        (Task::Gates(c), SimRobot::Quadrotor(q)) => {
-            q.set_start(c.start_position(), c.start_yaw())?
-        }
-        (Task::Peg(c), SimRobot::Manipulator(arm)) => {
-            arm.set_tool_length(c.peg_length_m)?;
-            arm.set_start(c.start_joints())?;
-        }
-        _ => {}
-    }
+    let mut robot = placed_robot(profile, task)?;
     let mut controller = Controller::new(task, &robot)?;
     let rng = Rng::new(participant.seed)
         .fork(STREAM_TRIAL)
@@ -345,6 +331,31 @@ pub fn run_trial_with(
         },
         trajectory: traj,
     })
+}
+
+/// The robot for `profile` ([`SimRobot::for_profile`]) placed at `task`'s start: a
+/// drone at the course's start position and heading, the arm holding the course's peg
+/// at its start joints.
+///
+/// Errors: a profile no model simulates; a task the robot does not do; a start the
+/// model refuses (non-finite, or joints out of range).
+pub fn placed_robot(profile: &RobotProfile, task: &Task) -> Result<SimRobot> {
+    let mut robot = SimRobot::for_profile(profile)?;
+    task.check_robot(robot.kind())?;
+    match (task, &mut robot) {
+        (Task::Gates(c), SimRobot::FixedWing(fw)) => {
+            fw.set_start(c.start_position(), c.start_yaw())?
+        }
+        (Task::Gates(c), SimRobot::Quadrotor(q)) => {
+            q.set_start(c.start_position(), c.start_yaw())?
+        }
+        (Task::Peg(c), SimRobot::Manipulator(arm)) => {
+            arm.set_tool_length(c.peg_length_m)?;
+            arm.set_start(c.start_joints())?;
+        }
+        _ => {}
+    }
+    Ok(robot)
 }
 
 /// Runs `n` trials with seeds `first_seed, first_seed + 1, …` in parallel; the results

@@ -18,7 +18,7 @@ use bomi_io::recording::{
 use bomi_live::source::{Source, SourceFrame};
 use bomi_sim::robot::{Robot, SimRobot};
 
-use super::session::{placed_robot, Session};
+use super::session::Session;
 use super::view::{ImitationView, Live};
 use super::{sources, MAX_FRAMES_PER_TICK, SIM_DT};
 
@@ -50,7 +50,8 @@ impl Imitation {
         let spec = sources::for_imitation(&session.source, &session.profile.name, speed)?;
         let protocol = Protocol::new(&session.profile, ProtocolParams::default())
             .map_err(|e| e.to_string())?;
-        let robot = placed_robot(&session.profile, &session.task)?;
+        let robot = bomi_sim::trial::placed_robot(&session.profile, &session.task)
+            .map_err(|e| e.to_string())?;
         let meta = RecordingMeta {
             participant: Some(session.participant.clone()),
             session: Some(session.session.clone()),

@@ -31,9 +31,10 @@ use tokio::sync::{oneshot, watch};
 
 use crate::messages::Action;
 use crate::StudioError;
+use bomi_sim::trial::placed_robot;
 use imitation::{Imitation, REPRESENTATION};
 use review::Fitted;
-use session::{placed_robot, task_for, Session, TrialRow};
+use session::{task_for, Session, TrialRow};
 use trial::{Trial, TrialRequest};
 use view::{Live, Scene};
 
@@ -371,7 +372,7 @@ impl Engine {
             .study
             .session_dir(&participant, &session)
             .map_err(|e| e.to_string())?;
-        self.idle_robot = Some(placed_robot(&profile, &task)?);
+        self.idle_robot = Some(placed_robot(&profile, &task).map_err(|e| e.to_string())?);
         self.say(format!(
             "session {participant} {session}: robot {}, source {source}",
             profile.name
@@ -502,22 +503,13 @@ impl Engine {
         self.study
             .append_trial(&record, &s.session)
             .map_err(|e| e.to_string())?;
-        s.trials.push(TrialRow {
-            condition: record.condition.clone(),
-            completed: record.completed,
-            score: record.score,
-            score_name: record.score_name.clone(),
-            hits: record.hits,
-            targets: record.targets,
-            time_s: record.time_s,
-            file,
-        });
         let line = format!(
             "trial {n} ({}) {}: {}",
             record.condition,
             if stopped { "stopped" } else { "ended" },
             trial.metrics().summary()
         );
+        s.trials.push(TrialRow { record, file });
         self.say(line);
         Ok(())
     }

@@ -3,31 +3,21 @@
 
 use std::path::PathBuf;
 
+use bomi_core::analysis::TrialRecord;
 use bomi_core::mapping::Mapping;
 use bomi_core::robot::RobotProfile;
-use bomi_sim::robot::{RobotKind, SimRobot};
+use bomi_sim::robot::RobotKind;
 use bomi_sim::task::{Task, TaskKind};
 use serde::Serialize;
 
 use super::review::Review;
 
-/// A trial as listed on the console.
+/// A trial as listed on the console: its record and its file.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct TrialRow {
-    /// The condition (`synergy-reduced`, `remote`, …).
-    pub condition: String,
-    /// Whether the task was completed.
-    pub completed: bool,
-    /// The task's main metric (lower is better), if any.
-    pub score: Option<f64>,
-    /// What the score is.
-    pub score_name: String,
-    /// Gates passed or holes done.
-    pub hits: usize,
-    /// Gates or holes of the course.
-    pub targets: usize,
-    /// Task time, s.
-    pub time_s: f64,
+    /// The trial's record (as in `trials.tsv`).
+    #[serde(flatten)]
+    pub record: TrialRecord,
     /// The trial's file in the session folder.
     pub file: String,
 }
@@ -77,21 +67,4 @@ pub fn task_for(profile: &RobotProfile, kind: RobotKind) -> Result<Task, String>
         kind == RobotKind::FixedWing && profile.dim() == 3,
     )
     .map_err(|e| e.to_string())
-}
-
-/// The robot placed at the course's start (the arm with its peg, at its start joints).
-pub fn placed_robot(profile: &RobotProfile, task: &Task) -> Result<SimRobot, String> {
-    let mut robot = SimRobot::for_profile(profile).map_err(|e| e.to_string())?;
-    let placed = match (task, &mut robot) {
-        (Task::Gates(c), SimRobot::FixedWing(fw)) => {
-            fw.set_start(c.start_position(), c.start_yaw())
-        }
-        (Task::Gates(c), SimRobot::Quadrotor(q)) => q.set_start(c.start_position(), c.start_yaw()),
-        (Task::Peg(c), SimRobot::Manipulator(arm)) => arm
-            .set_tool_length(c.peg_length_m)
-            .and_then(|()| arm.set_start(c.start_joints())),
-        _ => Ok(()),
-    };
-    placed.map_err(|e| e.to_string())?;
-    Ok(robot)
 }

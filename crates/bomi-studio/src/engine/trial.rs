@@ -25,10 +25,11 @@ use bomi_live::source::Source;
 use bomi_live::{Pipeline, Shaper, ShaperConfig, ShaperState};
 use bomi_sim::operator::{BomiOperator, Controller};
 use bomi_sim::robot::{Robot, SimRobot};
-use bomi_sim::task::{GateRule, TaskMetrics, TaskTracker};
+use bomi_sim::task::{TaskMetrics, TaskTracker};
+use bomi_sim::trial::placed_robot;
 use bomi_sim::Participant;
 
-use super::session::{placed_robot, Session};
+use super::session::Session;
 use super::view::{Live, TrialView};
 use super::{sources, MAX_FRAMES_PER_TICK, SIM_DT};
 
@@ -113,7 +114,7 @@ impl Trial {
             return Err(format!("speed must be in [1, 1000], got {}", req.speed));
         }
         let profile = session.profile.clone();
-        let robot = placed_robot(&profile, &session.task)?;
+        let robot = placed_robot(&profile, &session.task).map_err(|e| e.to_string())?;
         let shaper_config = ShaperConfig::for_profile(&profile);
         let synthetic = sources::synthetic_participant(&session.source)?;
         let (condition, driver, path) = match req.condition {
@@ -388,7 +389,7 @@ impl Trial {
 
     /// The trial's record for the study, for `participant`.
     pub fn record(&self, participant: &str) -> TrialRecord {
-        trial_record(
+        bomi_sim::demo::record_of(
             participant,
             &self.profile.name,
             &self.condition,
@@ -408,14 +409,14 @@ impl Trial {
         live.reason = state.reason().map(|r| r.name());
         live.real_sink = self.real;
         let m = self.metrics();
-        let (hits, targets) = hits_and_targets(&m);
+        let record = self.record("");
         live.trial = Some(TrialView {
             condition: self.condition.clone(),
             t: self.t,
             limit: self.limit,
             target: self.tracker.target(),
-            hits,
-            targets,
+            hits: record.hits,
+            targets: record.targets,
             summary: m.summary(),
             calibrating: self.calibration_left > 0.0,
             speed: self.speed,
@@ -455,54 +456,4 @@ fn virtual_participant(
         &rng,
     )
     .map_err(|e| e.to_string())
-}
-
-/// Gates passed or holes done, and how many the course has.
-fn hits_and_targets(m: &TaskMetrics) -> (usize, usize) {
-    match m {
-        TaskMetrics::Gates(g) => (g.hits, g.gates.len()),
-        TaskMetrics::Peg(p) => (p.completed, p.holes.len()),
-    }
-}
-
-/// A trial's record with its main metric as [`TrialRecord::score`] defines it: the
-/// fixed-wing's mean distance from the gate centres, else the total time (the time run
-/// when not completed).
-pub fn trial_record(
-    participant: &str,
-    robot: &str,
-    condition: &str,
-    metrics: &TaskMetrics,
-    time_s: f64,
-) -> TrialRecord {
-    let (score, score_name, task) = match metrics {
-        TaskMetrics::Gates(m) if m.rule == GateRule::FirstCrossing => (
-            m.mean_distance_m,
-            "mean distance to gate centre (m)",
-            "gates",
-        ),
-        TaskMetrics::Gates(m) => (
-            Some(m.total_time_s.unwrap_or(time_s)),
-            "total time (s)",
-            "gates",
-        ),
-        TaskMetrics::Peg(m) => (
-            Some(m.total_time_s.unwrap_or(time_s)),
-            "total time (s)",
-            "peg",
-        ),
-    };
-    let (hits, targets) = hits_and_targets(metrics);
-    TrialRecord {
-        participant: participant.to_string(),
-        robot: robot.to_string(),
-        condition: condition.to_string(),
-        task: task.to_string(),
-        completed: metrics.completed(),
-        score,
-        score_name: score_name.to_string(),
-        hits,
-        targets,
-        time_s,
-    }
 }
