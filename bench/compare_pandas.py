@@ -9,10 +9,11 @@ decimals, as the scikit-learn benchmark writes them, and at full precision, as b
 writes them). Then times, in one run, `bomi-bench read motive|table FILE` (bomi's
 reader: file read, parse, poses or dataset built) and `pandas.read_csv` on the same
 files, several repetitions each, and prints the medians and the ratio
-pandas / bomi (above 1: bomi is faster).
+pandas / bomi (above 1: bomi is faster). Exits 1 if bomi reads the Motive CSV slower
+than pandas (issue 4's goal; the tables are for reference).
 
     cargo build --release -p bomi-bench      # the script also does this
-    python3 bench/compare_pandas.py [--repeats 5] [--out bench/out] [--no-build]
+    python3 bench/compare_pandas.py [--repeats 5] [--one-core] [--out bench/out] [--no-build]
 
 pandas reads the Motive data with `skiprows=7, header=None` (the seven header lines
 skipped, every column parsed as float by its C engine, on one thread) -- its fastest
@@ -156,15 +157,16 @@ def main():
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--out", type=Path, default=ROOT / "bench" / "out")
     ap.add_argument("--no-build", action="store_true")
+    ap.add_argument("--binary", type=Path, help="bomi-bench to run (default: target/release/)")
     ap.add_argument("--one-core", action="store_true",
                     help="also time bomi pinned to one core")
     ap.add_argument("--json", type=Path, help="write the results here too")
     a = ap.parse_args()
     a.out.mkdir(parents=True, exist_ok=True)
-    if not a.no_build:
+    if not (a.no_build or a.binary):
         subprocess.run(["cargo", "build", "--release", "-q", "-p", "bomi-bench"], cwd=ROOT,
                        check=True)
-    binary = ROOT / "target" / "release" / "bomi-bench"
+    binary = a.binary or ROOT / "target" / "release" / "bomi-bench"
 
     motive = a.out / "motive_10min_240hz_20bodies.csv"
     write_if_changed(motive, {"rate": RATE_HZ, "minutes": MINUTES, "bodies": BODIES, "v": 1},
@@ -205,9 +207,10 @@ def main():
                lambda p=path: pd.read_csv(p, sep="\t"))
     if a.json:
         a.json.write_text(json.dumps(results, indent=2))
-    slow = [r["file"] for r in results["files"] if r["bomi_ratio"] < 1.0]
-    if slow:
-        print(f"\nbomi is slower than pandas on: {', '.join(slow)}")
+    # The goal (issue 4) is the Motive reader's; the tables are reported for reference.
+    motive_ratio = results["files"][0]["bomi_ratio"]
+    if motive_ratio < 1.0:
+        print(f"\nbomi reads the Motive CSV slower than pandas (ratio {motive_ratio:.2f})")
         return 1
     return 0
 

@@ -1,9 +1,9 @@
 //! Decimal text to `f64`, bit-identical to [`str::parse`], with a fast path for the
 //! plain decimals motion-capture exports and feature tables are made of.
 //!
-//! The fast path (Clinger's): an optional sign, digits with at most one `.`, and an
-//! optional exponent `e`/`E` with an optional sign. When the digits form an integer
-//! `m ≤ 2⁵³` and the value is `m · 10ᵏ` with `|k| ≤ 22`, both `m` and `10^|k|` are exact
+//! The fast path (Clinger's): an optional sign, at most 19 digits with at most one `.`,
+//! and an optional exponent `e`/`E` with an optional sign. When the digits form an
+//! integer `m ≤ 2⁵³` and the value is `m · 10ᵏ` with `|k| ≤ 22`, both `m` and `10^|k|` are exact
 //! in `f64`, so the one multiplication or division is correctly rounded: the result is
 //! exactly what [`str::parse`] gives. Anything else (more digits, larger exponents,
 //! `inf`, `nan`, stray characters) goes to [`str::parse`].
@@ -13,6 +13,9 @@ const POW10: [f64; 23] = [
     1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
     1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
 ];
+
+/// The longest text [`parse_f64`] tries the fast path on: a sign, a point and 15 digits.
+const FAST_MAX_LEN: usize = 17;
 
 /// The largest integer every smaller one of which is exact in `f64`.
 const MAX_EXACT: u64 = 1 << 53;
@@ -25,39 +28,24 @@ pub(crate) fn fast_decimal(s: &[u8]) -> Option<f64> {
         _ => (false, s),
     };
     let mut mant: u64 = 0;
-    let mut significant = 0u32;
-    let mut digits = 0usize;
-    let mut decimals = 0i32;
-    let mut dot = false;
     let mut i = 0;
-    while let Some(&c) = rest.get(i) {
-        match c {
-            b'0'..=b'9' => {
-                // 19 significant digits cannot overflow a u64; more leave the fast path.
-                if significant >= 19 {
-                    return None;
-                }
-                mant = mant * 10 + u64::from(c - b'0');
-                if mant > 0 {
-                    significant += 1;
-                }
-                digits += 1;
-                if dot {
-                    decimals += 1;
-                }
-            }
-            b'.' if !dot => dot = true,
-            b'e' | b'E' => break,
-            _ => return None,
-        }
+    let int_digits = digits(rest, &mut i, &mut mant);
+    let mut decimals = 0;
+    if rest.get(i) == Some(&b'.') {
         i += 1;
+        decimals = digits(rest, &mut i, &mut mant);
     }
-    if digits == 0 || mant > MAX_EXACT {
+    // Up to 19 digits fit a u64 (the sums above wrap only beyond that).
+    let total = int_digits + decimals;
+    if total == 0 || total > 19 || mant > MAX_EXACT {
         return None;
     }
-    let mut exp10 = -decimals;
+    let mut exp10 = -(decimals as i32);
     if i < rest.len() {
         // An exponent: `e`, an optional sign, one to four digits.
+        if !matches!(rest[i], b'e' | b'E') {
+            return None;
+        }
         let e = &rest[i + 1..];
         let (eneg, edigits) = match e.first()? {
             b'-' => (true, &e[1..]),
@@ -85,13 +73,34 @@ pub(crate) fn fast_decimal(s: &[u8]) -> Option<f64> {
     Some(if neg { -v } else { v })
 }
 
+/// Appends the decimal digits at `s[*i..]` to `mant` (wrapping), advancing `i`; returns
+/// how many there were.
+#[inline]
+fn digits(s: &[u8], i: &mut usize, mant: &mut u64) -> usize {
+    let start = *i;
+    while let Some(&c) = s.get(*i) {
+        let d = c.wrapping_sub(b'0');
+        if d > 9 {
+            break;
+        }
+        *mant = mant.wrapping_mul(10).wrapping_add(u64::from(d));
+        *i += 1;
+    }
+    *i - start
+}
+
 /// Parses a number exactly as [`str::parse::<f64>`] does (the same values, bit for bit,
 /// and the same texts refused), faster on plain decimals.
 pub(crate) fn parse_f64(s: &str) -> Result<f64, std::num::ParseFloatError> {
-    match fast_decimal(s.as_bytes()) {
-        Some(v) => Ok(v),
-        None => s.parse::<f64>(),
+    // Longer texts hold more than 15 digits, which rarely fit the fast path: the
+    // shortest representations of arbitrary doubles (17 digits) go straight to the
+    // standard parser.
+    if s.len() <= FAST_MAX_LEN {
+        if let Some(v) = fast_decimal(s.as_bytes()) {
+            return Ok(v);
+        }
     }
+    s.parse::<f64>()
 }
 
 #[cfg(test)]

@@ -623,11 +623,9 @@ impl Parser<'_> {
         };
         let chunks = self.parse_rows(&rows, &ctx);
         let n = rows.len();
-        let mut time: Vec<f64> = Vec::with_capacity(n);
-        let mut poses: Vec<Vec<Option<Pose>>> =
-            bodies.iter().map(|_| Vec::with_capacity(n)).collect();
-        let mut positions: Vec<Vec<Option<Vec3>>> =
-            markers.iter().map(|_| Vec::with_capacity(n)).collect();
+        let mut time: Vec<f64> = Vec::new();
+        let mut poses: Vec<Vec<Option<Pose>>> = bodies.iter().map(|_| Vec::new()).collect();
+        let mut positions: Vec<Vec<Option<Vec3>>> = markers.iter().map(|_| Vec::new()).collect();
         let mut first_frame: Option<String> = None;
         for (start, chunk) in chunks {
             if let (Some(&prev), Some(&first)) = (time.last(), chunk.times.first()) {
@@ -647,6 +645,21 @@ impl Parser<'_> {
             }
             if first_frame.is_none() {
                 first_frame = chunk.first_frame;
+            }
+            if start == 0 {
+                // The first chunk's columns become the take's, grown in place for the
+                // others (no copy of the first, the largest part with one thread).
+                time = chunk.times;
+                time.reserve_exact(n - time.len());
+                poses = chunk.poses;
+                positions = chunk.positions;
+                for v in &mut poses {
+                    v.reserve_exact(n - v.len());
+                }
+                for v in &mut positions {
+                    v.reserve_exact(n - v.len());
+                }
+                continue;
             }
             time.extend_from_slice(&chunk.times);
             for (all, part) in poses.iter_mut().zip(chunk.poses) {
