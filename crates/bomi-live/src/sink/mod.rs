@@ -1,6 +1,8 @@
 //! Where commands go. Each sink is named by a URL-like spec (DESIGN.md §8):
 //!
 //! * `sim://ROBOT[?task=gates|peg&course=FILE]` — the simulator and a task ([`sim`]);
+//! * `crazyflie://URI` — a Bitcraze Crazyflie (feature `crazyflie`, [`crazyflie`]); a
+//!   **real robot**;
 //! * `stdout://` — JSON lines on standard output ([`stdout`]);
 //! * `udp://HOST:PORT[?format=json|binary]` — one datagram per command ([`udp`]);
 //! * `mavlink://udpout:HOST:PORT[?mode=manual|velocity&…]` — MAVLink v2 to PX4 or
@@ -12,6 +14,7 @@
 //! given is [`ShaperState::Armed`], whatever the command vector says — a second guard
 //! behind the shaper's own.
 
+pub mod crazyflie;
 pub mod mavlink;
 pub mod sim;
 #[cfg(feature = "ros2")]
@@ -75,10 +78,7 @@ pub fn open(spec: &str, profile: &RobotProfile) -> Result<Box<dyn Sink>> {
         #[cfg(not(feature = "ros2"))]
         "ros2" => Err(s.error("bomi was built without ROS 2 (cargo feature `ros2`)")),
         "sim" => Ok(Box::new(sim::SimSink::from_spec(&s, profile)?)),
-        "crazyflie" => Err(s.error(format!(
-            "the {}:// sink is not implemented yet (available: stdout://, udp://, mavlink://)",
-            s.scheme
-        ))),
+        "crazyflie" => Ok(Box::new(crazyflie::CrazyflieSink::from_spec(&s, profile)?)),
         other => Err(s.error(format!(
             "unknown sink scheme `{other}` (available: stdout://, udp://, mavlink://)"
         ))),
