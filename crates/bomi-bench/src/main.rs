@@ -192,7 +192,7 @@ fn read_cmd(format: ReadFormat, file: &Path, repeats: usize) -> Result<Value> {
     let (rows, columns) = once()?;
     let mut times = Vec::with_capacity(repeats);
     for _ in 0..repeats {
-        let (t, r) = timed(&once);
+        let (t, r) = timed(once);
         black_box(r?);
         times.push(t);
     }
