@@ -5,8 +5,9 @@
 //
 // Opens the console, starts a session with the synthetic participant, runs an
 // accelerated imitation, fits, runs a BoMI trial and a gamepad (remote) trial with a
-// simulated gamepad, checks that metrics appear, checks that the participant page
-// cannot arm, screenshots every page into OUT_DIR, and prints one line
+// simulated gamepad, checks that metrics appear, fills the NASA-TLX form (with the
+// pairwise comparisons) and the preference, checks that the participant page can
+// neither arm nor answer, screenshots every page into OUT_DIR, and prints one line
 // `E2E-RESULT {json}` with the measured state rate, delay and the participant page's
 // frame rate. Exits non-zero on any failure.
 import { mkdtempSync, mkdirSync, rmSync } from 'node:fs';
@@ -28,7 +29,8 @@ const log = (...a) => console.log('[e2e]', ...a);
 // axes the test sets through window.__fakeAxes.
 const fakeGamepad = () => {
   window.__fakeAxes = [0, 0, 0, 0];
-  navigator.getGamepads = () => [{ id: 'bomi e2e pad', connected: true, axes: window.__fakeAxes, buttons: [], index: 0, mapping: 'standard', timestamp: performance.now() }];
+  const buttons = Array.from({ length: 17 }, () => ({ pressed: false, touched: false, value: 0 }));
+  navigator.getGamepads = () => [{ id: 'bomi e2e pad', connected: true, axes: window.__fakeAxes, buttons, index: 0, mapping: 'standard', timestamp: performance.now() }];
 };
 
 async function measure(page, seconds) {
@@ -148,7 +150,27 @@ try {
   await consolePage.waitForFunction(() => document.querySelectorAll('#trial-table tbody tr').length >= 2, null, { timeout: 15000 });
   await consolePage.screenshot({ path: join(outDir, 'console-trials.png'), fullPage: true });
 
-  // 6. The participant page cannot arm.
+  // 6. Questionnaires: a NASA-TLX about the BoMI condition, with the 15 pairwise
+  // comparisons (the first subscale of each pair wins: weights 5,4,3,2,1,0), then the
+  // preference. The server scores it: raw 39.2, weighted 42.0.
+  await consolePage.selectOption('#tlx-condition', 'synergy-reduced');
+  const ratings = { mental: 60, physical: 20, temporal: 45, performance: 30, effort: 55, frustration: 25 };
+  for (const [name, value] of Object.entries(ratings)) await consolePage.fill(`#tlx-${name}`, String(value));
+  await consolePage.check('#tlx-weighted');
+  const pairs = await consolePage.$$eval('#tlx-pairs > div', (d) => d.length);
+  if (pairs !== 15) throw new Error(`the form has ${pairs} pairwise comparisons, expected 15`);
+  for (let k = 0; k < pairs; k++) await consolePage.locator(`input[name=pair-${k}]`).first().check();
+  await consolePage.click('#tlx-btn');
+  await consolePage.waitForFunction(() => document.querySelectorAll('#q-table tbody tr').length >= 1, null, { timeout: 10000 });
+  const tlxRow = (await consolePage.textContent('#q-table tbody tr')).trim();
+  if (!/39\.2/.test(tlxRow) || !/42\.0/.test(tlxRow)) throw new Error(`unexpected NASA-TLX scores: ${tlxRow}`);
+  await consolePage.selectOption('#pref-condition', 'synergy-reduced');
+  await consolePage.click('#pref-btn');
+  await consolePage.waitForFunction(() => document.querySelectorAll('#q-table tbody tr').length >= 2, null, { timeout: 10000 });
+  await consolePage.screenshot({ path: join(outDir, 'console-questionnaires.png'), fullPage: true });
+  log('questionnaires stored:', tlxRow);
+
+  // 7. The participant page can neither arm nor answer a questionnaire.
   const refused = await participant.evaluate(() => new Promise((resolve) => {
     const ws = new WebSocket(`ws://${location.host}/ws?role=participant`);
     ws.onmessage = (ev) => {
@@ -159,6 +181,16 @@ try {
   }));
   if (refused.type !== 'error') throw new Error(`the participant page could arm: ${JSON.stringify(refused)}`);
   log('participant arm refused:', refused.message);
+  const tlxRefused = await participant.evaluate(() => new Promise((resolve) => {
+    const ws = new WebSocket(`ws://${location.host}/ws?role=participant`);
+    ws.onmessage = (ev) => {
+      const m = JSON.parse(ev.data);
+      if (m.type === 'session') ws.send(JSON.stringify({ action: 'tlx', condition: 'remote', ratings: [0, 0, 0, 0, 0, 0] }));
+      if (m.type === 'error' || m.type === 'ok') resolve(m);
+    };
+  }));
+  if (tlxRefused.type !== 'error') throw new Error(`the participant page could answer: ${JSON.stringify(tlxRefused)}`);
+  log('participant questionnaire refused:', tlxRefused.message);
 
   const result = {
     state_rate_hz: during.rate_hz,

@@ -13,6 +13,8 @@ let session = null;
 let live = null;
 let lastReviewKey = '';
 let lastTrialsKey = '';
+let lastAnswersKey = '';
+let tlxSubscales = [];
 const traceU = new Trace($('trace-u'));
 const traceBody = new Trace($('trace-body'));
 
@@ -46,6 +48,7 @@ function onSession(msg) {
   if (!robotSel.options.length) {
     for (const r of d.robots) robotSel.add(new Option(r, r, r === 'quadrotor', r === 'quadrotor'));
     $('source').value = d.source;
+    buildTlxForm(d.tlx_subscales, d.tlx_pairs);
   }
   session = msg.session;
   serverLog = msg.log;
@@ -58,7 +61,12 @@ function onSession(msg) {
     traceBody.setNames(session.features);
     renderReview(session);
     renderTrials(session);
+    renderAnswers(session);
+    $('gamepad-layout').textContent = `gamepad: ${session.gamepad.map((g, j) => `${session.dofs[j]} ${g.label}`).join(' · ')}`;
   }
+  const ran = !!(session && session.trials.length);
+  $('tlx-btn').disabled = !ran;
+  $('pref-btn').disabled = !ran;
   const busy = msg.activity !== 'idle';
   $('setup-btn').disabled = busy;
   $('imitate-btn').disabled = busy || !session;
@@ -115,6 +123,43 @@ function renderTrials(s) {
     .join('');
 }
 
+// The NASA-TLX form, built from the server's subscales and pairs (bomi-core's order).
+const TLX_WORDS = {
+  mental: 'mental demand', physical: 'physical demand', temporal: 'temporal demand',
+  performance: 'performance (0 good – 100 poor)', effort: 'effort', frustration: 'frustration',
+};
+function buildTlxForm(subscales, pairs) {
+  tlxSubscales = subscales;
+  $('tlx-ratings').innerHTML = subscales
+    .map((n) => `<label>${TLX_WORDS[n] || n} <input id="tlx-${n}" type="number" min="0" max="100" step="5" value="50"></label>`)
+    .join('');
+  $('tlx-pairs').innerHTML = pairs
+    .map(([a, b], k) => `<div><span class="muted">${k + 1}.</span><label><input type="radio" name="pair-${k}" value="${a}">${a}</label><label><input type="radio" name="pair-${k}" value="${b}">${b}</label></div>`)
+    .join('');
+  $('tlx-pairs').dataset.count = pairs.length;
+}
+
+function conditionsRun(s) {
+  return [...new Set(s.trials.map((t) => t.condition))];
+}
+
+function fillSelect(sel, values) {
+  const keep = sel.value;
+  sel.innerHTML = '';
+  for (const v of values) sel.add(new Option(v, v, false, v === keep));
+}
+
+function renderAnswers(s) {
+  const key = JSON.stringify([s.answers, conditionsRun(s)]);
+  if (key === lastAnswersKey) return;
+  lastAnswersKey = key;
+  fillSelect($('tlx-condition'), conditionsRun(s));
+  fillSelect($('pref-condition'), conditionsRun(s));
+  $('q-table').querySelector('tbody').innerHTML = s.answers
+    .map((a) => `<tr><td>${a.questionnaire}</td><td>${a.condition ?? '–'}</td><td>${fmt(a.raw_tlx, 1)}</td><td>${fmt(a.weighted_tlx, 1)}</td><td>${a.preferred ?? '–'}</td></tr>`)
+    .join('');
+}
+
 function onState(msg) {
   live = msg;
   const im = msg.imitation;
@@ -144,7 +189,7 @@ function pollGamepad() {
   const pad = firstGamepad();
   $('gamepad').textContent = pad ? `gamepad: ${pad.id.slice(0, 30)}` : 'no gamepad';
   if (pad && live && live.trial && live.trial.condition === 'remote' && session) {
-    send({ action: 'gamepad', axes: axesFor(pad, session.dofs) });
+    send({ action: 'gamepad', axes: axesFor(pad, session.gamepad) });
   }
   requestAnimationFrame(pollGamepad);
 }
@@ -158,6 +203,24 @@ $('trial-btn').onclick = () => send({ action: 'trial', condition: $('condition')
 $('trial-stop-btn').onclick = () => send({ action: 'stop' });
 $('arm-btn').onclick = () => send({ action: 'arm' });
 $('disarm-btn').onclick = () => send({ action: 'disarm' });
+$('tlx-weighted').onchange = () => { $('tlx-pairs').hidden = !$('tlx-weighted').checked; };
+$('tlx-form').onsubmit = (ev) => {
+  ev.preventDefault();
+  const ratings = tlxSubscales.map((n) => {
+    const v = $(`tlx-${n}`).valueAsNumber;
+    return Number.isNaN(v) ? null : v;
+  });
+  const action = { action: 'tlx', condition: $('tlx-condition').value, ratings };
+  if ($('tlx-weighted').checked) {
+    const n = Number($('tlx-pairs').dataset.count);
+    action.comparisons = Array.from({ length: n }, (_, k) => {
+      const picked = document.querySelector(`input[name=pair-${k}]:checked`);
+      return picked ? picked.value : null;
+    });
+  }
+  send(action);
+};
+$('pref-btn').onclick = () => send({ action: 'preference', preferred: $('pref-condition').value });
 $('condition').onchange = () => {
   $('trial-btn').disabled = document.body.dataset.activity !== 'idle' || !session || (!session.chosen && $('condition').value === 'bomi');
 };

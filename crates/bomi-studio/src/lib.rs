@@ -13,6 +13,8 @@
 //!   to build it);
 //! * [`messages`] — the WebSocket protocol: roles, operator actions, state and session
 //!   messages;
+//! * [`gamepad`] — which gamepad axis or buttons drive each DoF (remote condition);
+//! * [`questionnaire`] — the console's NASA-TLX and preference answers;
 //! * [`engine`] — the thread that owns the session: imitation, fitting and review,
 //!   teleoperation trials;
 //! * [`server`] — the axum application tying it together.
@@ -23,7 +25,9 @@ pub mod assets;
 pub mod auth;
 pub mod config;
 pub mod engine;
+pub mod gamepad;
 pub mod messages;
+pub mod questionnaire;
 pub mod server;
 
 pub use config::StudioConfig;

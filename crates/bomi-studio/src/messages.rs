@@ -95,6 +95,25 @@ pub enum Action {
     Arm,
     /// Disarms the sink.
     Disarm,
+    /// Stores the session participant's NASA-TLX answer about a condition run in the
+    /// session (the server scores it).
+    Tlx {
+        /// The condition the answer is about (`synergy-reduced`, `remote`, …).
+        condition: String,
+        /// The six ratings, 0–100, in `bomi_core`'s subscale order (mental, physical,
+        /// temporal, performance, effort, frustration).
+        ratings: Vec<f64>,
+        /// The winners of the 15 pairwise comparisons, in the form's order; absent
+        /// for the raw TLX only.
+        #[serde(default)]
+        comparisons: Option<Vec<Option<String>>>,
+    },
+    /// Stores which condition run in the session the participant preferred for its
+    /// robot.
+    Preference {
+        /// The preferred condition.
+        preferred: String,
+    },
 }
 
 fn one() -> f64 {
@@ -114,6 +133,8 @@ impl Action {
             Action::Stop => "stop",
             Action::Arm => "arm",
             Action::Disarm => "disarm",
+            Action::Tlx { .. } => "tlx",
+            Action::Preference { .. } => "preference",
         }
     }
 
@@ -149,6 +170,15 @@ mod tests {
         let a: Action = serde_json::from_str(r#"{"action":"trial","condition":"bomi"}"#).unwrap();
         assert_eq!(a.name(), "trial");
         assert!(serde_json::from_str::<Action>(r#"{"action":"launch"}"#).is_err());
+        let a: Action = serde_json::from_str(
+            r#"{"action":"tlx","condition":"remote","ratings":[1,2,3,4,5,6],"comparisons":[null,"mental"]}"#,
+        )
+        .unwrap();
+        assert_eq!(a.name(), "tlx");
+        assert!(!a.allowed_for(Role::Participant));
+        // An answer is always the session participant's: there is no field to name another.
+        let other = r#"{"action":"preference","preferred":"remote","participant":"sub-02"}"#;
+        assert!(serde_json::from_str::<Action>(other).is_err());
         assert!(Role::parse("admin").is_err());
     }
 }

@@ -1,7 +1,8 @@
 //! End to end in headless Chromium: `web/e2e/run.mjs` drives the console through a
 //! whole session with the synthetic participant (accelerated imitation, fit, a BoMI and
-//! a gamepad trial) against a studio running here, and screenshots every page to
-//! `target/studio-e2e/`. This test then checks the study folder, and prints what the
+//! a gamepad trial, a NASA-TLX and a preference) against a studio running here, and
+//! screenshots every page to `target/studio-e2e/`. This test then checks the study
+//! folder (trials and questionnaires), and prints what the
 //! browser measured (state rate, delay, the participant page's frame rate) and what a
 //! client in this process measures (state rate and the server's own delay).
 //!
@@ -142,6 +143,7 @@ async fn a_whole_session_in_headless_chromium() {
         "participant-trial",
         "console-trial",
         "console-trials",
+        "console-questionnaires",
     ] {
         let png = out.join(format!("{page}.png"));
         let len = std::fs::metadata(&png).map(|m| m.len()).unwrap_or(0);
@@ -171,4 +173,38 @@ async fn a_whole_session_in_headless_chromium() {
     assert!(files
         .iter()
         .any(|f| f.ends_with("method-synergy-reduced_mapping.json")));
+    check_questionnaires(study.path());
+}
+
+/// `questionnaires.tsv` holds the form the script filled (ratings 60, 20, 45, 30, 55,
+/// 25; the first subscale of each pair preferred: weights 5,4,3,2,1,0) with bomi-core's
+/// scores, and the preference; the participant page's attempt left nothing.
+fn check_questionnaires(study: &Path) {
+    let text = std::fs::read_to_string(study.join("questionnaires.tsv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split('\t').collect();
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split('\t').collect()).collect();
+    assert_eq!(rows.len(), 2, "{text}");
+    let cell = |row: &[&str], name: &str| -> String {
+        let i = header.iter().position(|h| *h == name).unwrap();
+        row[i].to_string()
+    };
+    let num = |row: &[&str], name: &str| -> f64 { cell(row, name).parse().unwrap() };
+    let tlx = &rows[0];
+    assert_eq!(cell(tlx, "participant_id"), "sub-01");
+    assert_eq!(cell(tlx, "session"), "ses-01");
+    assert_eq!(cell(tlx, "robot"), "quadrotor");
+    assert_eq!(cell(tlx, "questionnaire"), "nasa-tlx");
+    assert_eq!(cell(tlx, "condition"), "synergy-reduced");
+    let ratings = [60.0, 20.0, 45.0, 30.0, 55.0, 25.0];
+    for (name, r) in bomi_core::analysis::TLX_SUBSCALES.iter().zip(ratings) {
+        assert_eq!(num(tlx, name), r, "{name}: {text}");
+    }
+    assert_eq!(cell(tlx, "weights"), "5,4,3,2,1,0");
+    assert!((num(tlx, "raw_tlx") - 235.0 / 6.0).abs() < 1e-6, "{text}");
+    assert!((num(tlx, "weighted_tlx") - 42.0).abs() < 1e-9, "{text}");
+    let pref = &rows[1];
+    assert_eq!(cell(pref, "questionnaire"), "preference");
+    assert_eq!(cell(pref, "preferred"), "synergy-reduced");
+    assert_eq!(cell(pref, "participant_id"), "sub-01");
 }

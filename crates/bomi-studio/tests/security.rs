@@ -165,3 +165,64 @@ async fn the_participant_page_can_never_arm() {
     assert!(dir.path().join("trials.tsv").exists());
     s.stop().await;
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn only_the_console_answers_questionnaires_and_only_for_conditions_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = common::start(dir.path(), None).await;
+    let own = format!("http://{}", s.addr);
+    let mut console = ws(s.addr, "role=console", &own).await.unwrap();
+    let mut participant = ws(s.addr, "role=participant", &own).await.unwrap();
+    let setup = r#"{"action":"setup","participant":"1","robot":"quadrotor"}"#;
+    assert_eq!(act(&mut console, setup).await["type"], "ok");
+    let tlx = r#"{"action":"tlx","condition":"remote","ratings":[10,20,30,40,50,60]}"#;
+    let r = act(&mut console, tlx).await;
+    assert!(
+        r["message"].as_str().unwrap().contains("trial block first"),
+        "{r}"
+    );
+    let trial = r#"{"action":"trial","condition":"gamepad"}"#;
+    assert_eq!(act(&mut console, trial).await["type"], "ok");
+    assert_eq!(
+        act(&mut console, r#"{"action":"stop"}"#).await["type"],
+        "ok"
+    );
+    let r = act(&mut participant, tlx).await;
+    assert!(
+        r["message"]
+            .as_str()
+            .unwrap()
+            .contains("participant page cannot tlx"),
+        "{r}"
+    );
+    let path = dir.path().join("questionnaires.tsv");
+    assert!(!path.exists(), "the participant's answer was stored");
+    let bad = r#"{"action":"tlx","condition":"remote","ratings":[10,20,30,140,50,60]}"#;
+    let r = act(&mut console, bad).await;
+    assert!(
+        r["message"].as_str().unwrap().contains("performance"),
+        "{r}"
+    );
+    let r = act(
+        &mut console,
+        r#"{"action":"preference","preferred":"synergy-reduced"}"#,
+    )
+    .await;
+    assert!(
+        r["message"]
+            .as_str()
+            .unwrap()
+            .contains("conditions run: remote"),
+        "{r}"
+    );
+    assert_eq!(act(&mut console, tlx).await["type"], "ok");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let rows: Vec<&str> = text.lines().skip(1).collect();
+    assert_eq!(rows.len(), 1, "{text}");
+    assert!(
+        rows[0].starts_with("sub-01\tses-01\tquadrotor\tremote\tnasa-tlx\t10\t20\t30\t40\t50\t60"),
+        "{text}"
+    );
+    assert!(rows[0].contains("\t35\t"), "raw TLX 35: {text}");
+    s.stop().await;
+}

@@ -22,6 +22,7 @@ use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
+use bomi_core::analysis::{Answer, QuestionnaireRecord, TLX_SUBSCALES};
 use bomi_core::method::METHOD_NAMES;
 use bomi_core::robot::{RobotProfile, BUILTIN_ROBOTS};
 use bomi_io::study::{participant_id, Study};
@@ -30,7 +31,8 @@ use serde::Serialize;
 use tokio::sync::{oneshot, watch};
 
 use crate::messages::Action;
-use crate::StudioError;
+use crate::questionnaire::{self, AnswerRow};
+use crate::{gamepad, StudioError};
 use bomi_sim::trial::placed_robot;
 use imitation::{Imitation, REPRESENTATION};
 use review::Fitted;
@@ -342,7 +344,49 @@ impl Engine {
                 self.say("disarmed".into());
                 Ok(())
             }
+            Action::Tlx {
+                condition,
+                ratings,
+                comparisons,
+            } => {
+                self.session()?.check_condition_run(&condition)?;
+                let tlx = questionnaire::tlx_answer(&ratings, comparisons.as_deref())?;
+                self.answer(Some(condition), Answer::NasaTlx(tlx))
+            }
+            Action::Preference { preferred } => {
+                self.session()?.check_condition_run(&preferred)?;
+                self.answer(None, Answer::Preference { preferred })
+            }
         }
+    }
+
+    /// Stores a questionnaire answer of the session's participant (`questionnaires.tsv`).
+    fn answer(&mut self, condition: Option<String>, answer: Answer) -> Result<(), String> {
+        let s = self.session()?;
+        let record = QuestionnaireRecord {
+            participant: s.participant.clone(),
+            session: s.session.clone(),
+            robot: s.profile.name.clone(),
+            condition,
+            answer,
+        };
+        self.study
+            .append_questionnaire(&record)
+            .map_err(|e| e.to_string())?;
+        let row = AnswerRow::from(&record);
+        let line = match (&row.raw_tlx, &row.weighted_tlx, &row.preferred) {
+            (Some(raw), Some(w), _) => format!("raw TLX {raw:.1}, weighted {w:.1}"),
+            (Some(raw), None, _) => format!("raw TLX {raw:.1}"),
+            (_, _, p) => format!("preferred {}", p.as_deref().unwrap_or("–")),
+        };
+        self.say(format!(
+            "{} answer of {} ({}) stored: {line}",
+            row.questionnaire,
+            record.participant,
+            record.condition.as_deref().unwrap_or(&record.robot)
+        ));
+        self.session_mut()?.answers.push(row);
+        Ok(())
     }
 
     fn setup(
@@ -360,6 +404,7 @@ impl Engine {
         let profile = RobotProfile::builtin(robot).map_err(|e| e.to_string())?;
         let kind = RobotKind::of(&profile).map_err(|e| e.to_string())?;
         let task = task_for(&profile, kind)?;
+        let gamepad = gamepad::layout(&profile)?;
         let source = source
             .filter(|s| !s.trim().is_empty())
             .unwrap_or_else(|| self.settings.source.clone());
@@ -389,6 +434,8 @@ impl Engine {
             mappings: Vec::new(),
             chosen: None,
             trials: Vec::new(),
+            answers: Vec::new(),
+            gamepad,
             profile,
         });
         Ok(())
@@ -592,6 +639,11 @@ impl Engine {
                 "review": s.review,
                 "chosen": s.chosen,
                 "trials": s.trials,
+                "answers": s.answers,
+                "gamepad": s.gamepad.iter().map(|i| serde_json::json!({
+                    "input": i,
+                    "label": i.describe(),
+                })).collect::<Vec<_>>(),
             })
         });
         serde_json::json!({
@@ -604,6 +656,8 @@ impl Engine {
                 "robots": BUILTIN_ROBOTS,
                 "methods": METHOD_NAMES,
                 "study": self.study.root().display().to_string(),
+                "tlx_subscales": TLX_SUBSCALES,
+                "tlx_pairs": questionnaire::tlx_pairs(),
             },
             "session": session,
             "log": self.log,

@@ -11,6 +11,8 @@ use bomi_sim::task::{Task, TaskKind};
 use serde::Serialize;
 
 use super::review::Review;
+use crate::gamepad::Input;
+use crate::questionnaire::AnswerRow;
 
 /// A trial as listed on the console: its record and its file.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -49,6 +51,10 @@ pub struct Session {
     pub chosen: Option<String>,
     /// The trials so far.
     pub trials: Vec<TrialRow>,
+    /// The questionnaire answers stored so far.
+    pub answers: Vec<AnswerRow>,
+    /// The gamepad's input for each DoF.
+    pub gamepad: Vec<Input>,
 }
 
 impl Session {
@@ -56,6 +62,28 @@ impl Session {
     pub fn chosen_mapping(&self) -> Option<&Mapping> {
         let name = self.chosen.as_deref()?;
         self.mappings.iter().find(|m| m.method == name)
+    }
+
+    /// Checks that a trial of `condition` was run in this session (what a questionnaire
+    /// answer may be about).
+    pub fn check_condition_run(&self, condition: &str) -> Result<(), String> {
+        if self.trials.iter().any(|t| t.record.condition == condition) {
+            return Ok(());
+        }
+        let mut run: Vec<&str> = Vec::new();
+        for t in &self.trials {
+            if !run.contains(&t.record.condition.as_str()) {
+                run.push(&t.record.condition);
+            }
+        }
+        Err(if run.is_empty() {
+            "run a trial block first: a questionnaire is about the conditions run".into()
+        } else {
+            format!(
+                "no `{condition}` trial in this session (conditions run: {})",
+                run.join(", ")
+            )
+        })
     }
 }
 
