@@ -1,7 +1,9 @@
 //! Builds the front end (`web/`) with npm when `web/dist` is missing or older than its
 //! sources, and puts what is to be embedded into `$OUT_DIR/web`: the built front end,
-//! or — when npm is missing or the build fails — a page that says how to build it. The
-//! crate builds either way, so a machine without Node still builds the workspace.
+//! or — when npm is missing or the build fails — nothing, with a cargo warning and the
+//! reason in `BOMI_STUDIO_FRONT_END_MISSING` (empty when built), from which the crate
+//! serves a page that says how to build it. The crate builds either way, so a machine
+//! without Node still builds the workspace.
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -37,16 +39,20 @@ fn main() {
     };
     let _ = fs::remove_dir_all(&out);
     fs::create_dir_all(&out).expect("creating $OUT_DIR/web");
-    match problem {
+    let missing = match problem {
         None if dist.join("index.html").exists() => {
-            copy_dir(&dist, &out).expect("copying web/dist into $OUT_DIR/web")
+            copy_dir(&dist, &out).expect("copying web/dist into $OUT_DIR/web");
+            String::new()
         }
         other => {
             let why = other.unwrap_or_else(|| "web/dist is missing".into());
             println!("cargo:warning=bomi studio: the front end is not built ({why}); the studio will serve a page saying how to build it (cd web && npm ci && npm run build)");
-            fs::write(out.join("index.html"), fallback_page(&why)).expect("writing fallback page");
+            why
         }
-    }
+    };
+    // One line: a reason with a line break would end the directive.
+    let missing = missing.replace(['\n', '\r'], " ");
+    println!("cargo:rustc-env=BOMI_STUDIO_FRONT_END_MISSING={missing}");
 }
 
 /// The newest modification time under `path` (files, recursively).
@@ -106,24 +112,4 @@ fn copy_dir(from: &Path, to: &Path) -> std::io::Result<()> {
         }
     }
     Ok(())
-}
-
-fn fallback_page(why: &str) -> String {
-    format!(
-        r#"<!doctype html>
-<html lang="en"><head><meta charset="utf-8"><title>bomi studio — front end not built</title>
-<style>body{{font-family:system-ui,sans-serif;max-width:44em;margin:3em auto;line-height:1.5}}code,pre{{background:#eee;padding:.1em .3em}}</style>
-</head><body>
-<h1>bomi studio</h1>
-<p>The server is running, but this binary was built without its front end ({why}).</p>
-<p>Install Node.js 20 or newer with npm, then build the front end and the binary again:</p>
-<pre>cd web
-npm ci
-npm run build
-cd ..
-cargo build --release -p bomi-cli</pre>
-<p>(The crate's build script does the same by itself whenever npm is on the PATH.)</p>
-</body></html>
-"#
-    )
 }

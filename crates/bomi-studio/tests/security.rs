@@ -96,6 +96,12 @@ async fn http_needs_the_token() {
     );
     let (code, head) = get(s.addr, &format!("/?token={TOKEN}"), None).await;
     assert_eq!(code, 200);
+    // The console, or — in a build without npm — the page saying how to build it.
+    assert_eq!(
+        head.contains("npm run build"),
+        !bomi_studio::assets::front_end_built(),
+        "{head}"
+    );
     assert!(
         head.to_ascii_lowercase()
             .contains(&format!("set-cookie: bomi_token={TOKEN}")),
