@@ -323,18 +323,28 @@ fn session(name: &str, fault: Fault) {
             "{name}: failsafe at {t:.4} s although a frame came within the timeout"
         );
     }
-    // After the last frame that arrived the session ends in failsafe (then disarmed at
-    // the clean end), and the recording says so too.
+    // Once the stale timeout plus one frame has passed after the last frame, the state
+    // is the stale failsafe (entered then, or earlier in a gap the stream never
+    // recovered from), in the returned timeline and in the recording.
     let last = processed.iter().copied().fold(0.0, f64::max);
-    assert!(
-        stale.iter().any(|&t| t > last),
-        "{name}: {:?}",
+    let after = last + STALE_S + frame_s;
+    let in_effect = summary.states.iter().rev().find(|(t, _)| *t <= after);
+    assert_eq!(
+        in_effect.map(|(_, s)| *s),
+        Some(ShaperState::Failsafe {
+            reason: FailsafeReason::Stale
+        }),
+        "{name}: state {after:.4} s: {:?}",
         summary.states
     );
-    assert!(
-        rec.events
-            .iter()
-            .any(|e| e.kind == "state" && e.text == "failsafe (stale)" && e.time > last),
+    let recorded = rec
+        .events
+        .iter()
+        .rev()
+        .find(|e| e.kind == "state" && e.time <= after);
+    assert_eq!(
+        recorded.map(|e| e.text.as_str()),
+        Some("failsafe (stale)"),
         "{name}: {:?}",
         rec.events
     );

@@ -101,7 +101,7 @@ impl CrazyflieUri {
             r => return Err(format!("data rate `{r}` must be 250K, 1M or 2M")),
         };
         let address = match parts.get(3) {
-            None => 0xE7E7_E7E7_E7,
+            None => 0x00E7_E7E7_E7E7,
             Some(a) if a.len() == 10 => u64::from_str_radix(a, 16)
                 .map_err(|_| format!("address `{a}` is not ten hex digits"))?,
             Some(a) => return Err(format!("address `{a}` is not ten hex digits")),

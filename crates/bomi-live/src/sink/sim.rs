@@ -21,6 +21,7 @@ use std::path::Path;
 use bomi_core::robot::RobotProfile;
 use bomi_sim::robot::{Robot, RobotKind, SimRobot};
 use bomi_sim::task::{Task, TaskKind, TaskMetrics, TaskTracker};
+use bomi_sim::trial::placed_robot;
 
 use super::{Sink, SinkStats};
 use crate::error::{LiveError, Result};
@@ -43,21 +44,6 @@ pub struct SimSink {
     describe: String,
 }
 
-/// Puts the robot at the course's start, as a `bomi simulate` trial does.
-fn place_at_start(robot: &mut SimRobot, task: &Task) -> bomi_core::Result<()> {
-    match (task, robot) {
-        (Task::Gates(c), SimRobot::FixedWing(fw)) => {
-            fw.set_start(c.start_position(), c.start_yaw())
-        }
-        (Task::Gates(c), SimRobot::Quadrotor(q)) => q.set_start(c.start_position(), c.start_yaw()),
-        (Task::Peg(c), SimRobot::Manipulator(arm)) => {
-            arm.set_tool_length(c.peg_length_m)?;
-            arm.set_start(c.start_joints())
-        }
-        _ => Ok(()),
-    }
-}
-
 impl SimSink {
     /// From a parsed `sim://` spec for the session's `profile`.
     pub fn from_spec(spec: &Spec, profile: &RobotProfile) -> Result<SimSink> {
@@ -73,8 +59,7 @@ impl SimSink {
         if !(rate.is_finite() && (1.0..=10_000.0).contains(&rate)) {
             return Err(spec.error(format!("rate must be in [1, 10000] Hz, got {rate}")));
         }
-        let mut robot = SimRobot::for_profile(profile).map_err(|e| spec.error(e.to_string()))?;
-        let kind = robot.kind();
+        let kind = RobotKind::of(profile).map_err(|e| spec.error(e.to_string()))?;
         let task_kind = match spec.get("task") {
             Some(t) => TaskKind::parse(t).map_err(|e| spec.error(e.to_string()))?,
             None => TaskKind::for_robot(kind),
@@ -93,9 +78,8 @@ impl SimSink {
             )
             .map_err(|e| spec.error(e.to_string()))?,
         };
-        task.check_robot(kind)
-            .map_err(|e| spec.error(e.to_string()))?;
-        place_at_start(&mut robot, &task).map_err(|e| spec.error(e.to_string()))?;
+        // At the course's start, as a `bomi simulate` trial.
+        let robot = placed_robot(profile, &task).map_err(|e| spec.error(e.to_string()))?;
         let mut tracker = TaskTracker::new(&task, kind);
         tracker.update(0.0, &robot.pose());
         Ok(SimSink {
