@@ -16,9 +16,9 @@
 
 pub mod crazyflie;
 pub mod mavlink;
-pub mod sim;
 #[cfg(feature = "ros2")]
 pub mod ros2;
+pub mod sim;
 pub mod stdout;
 pub mod udp;
 
@@ -80,7 +80,7 @@ pub fn open(spec: &str, profile: &RobotProfile) -> Result<Box<dyn Sink>> {
         "sim" => Ok(Box::new(sim::SimSink::from_spec(&s, profile)?)),
         "crazyflie" => Ok(Box::new(crazyflie::CrazyflieSink::from_spec(&s, profile)?)),
         other => Err(s.error(format!(
-            "unknown sink scheme `{other}` (available: stdout://, udp://, mavlink://)"
+            "unknown sink scheme `{other}` (available: stdout://, udp://, mavlink://, ros2://, sim://, crazyflie://)"
         ))),
     }
 }

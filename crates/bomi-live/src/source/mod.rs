@@ -99,7 +99,7 @@ pub fn open(spec: &str) -> Result<Box<dyn Source>> {
         "ros2" => Err(s.error("bomi was built without ROS 2 (cargo feature `ros2`)")),
         "replay" => Ok(Box::new(replay::ReplaySource::from_spec(&s)?)),
         other => Err(s.error(format!(
-            "unknown source scheme `{other}` (available: synthetic://, vmc://)"
+            "unknown source scheme `{other}` (available: synthetic://, vmc://, natnet://, vrpn://, ros2://, replay://)"
         ))),
     }
 }
