@@ -191,7 +191,10 @@ fn pymavlink_decodes_the_mavlink_sink() {
         (mc["x"].as_i64(), mc["y"].as_i64()),
         (Some(500), Some(-250))
     );
-    assert_eq!((mc["z"].as_i64(), mc["r"].as_i64()), (Some(250), Some(-318)));
+    assert_eq!(
+        (mc["z"].as_i64(), mc["r"].as_i64()),
+        (Some(250), Some(-318))
+    );
     assert_eq!(mc["target"], 7);
     let safe = &msgs[2];
     assert_eq!(
