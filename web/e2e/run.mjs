@@ -10,10 +10,9 @@
 // neither arm nor answer, screenshots every page into OUT_DIR, and prints one line
 // `E2E-RESULT {json}` with the measured state rate, delay and the participant page's
 // frame rate. Exits non-zero on any failure.
-import { mkdtempSync, mkdirSync, rmSync } from 'node:fs';
-import { tmpdir } from 'node:os';
+import { mkdirSync } from 'node:fs';
 import { join } from 'node:path';
-import { chromium } from 'playwright-core';
+import { launch } from './browser.mjs';
 
 const [url, outDir] = process.argv.slice(2);
 if (!url || !outDir) {
@@ -21,8 +20,6 @@ if (!url || !outDir) {
   process.exit(2);
 }
 mkdirSync(outDir, { recursive: true });
-const executablePath = process.env.BOMI_CHROMIUM || '/usr/bin/chromium';
-const userDataDir = mkdtempSync(join(tmpdir(), 'bomi-e2e-chromium-'));
 const log = (...a) => console.log('[e2e]', ...a);
 
 // A gamepad for the remote condition: navigator.getGamepads() returns one pad whose
@@ -51,6 +48,7 @@ async function measure(page, seconds) {
       latency_ms_p95: pick(0.95),
       latency_ms_max: lat[lat.length - 1],
       fps: ((st.frames || 0) - f0) / dt,
+      pixel_ratio: st.pixelRatio ?? null,
       samples: lat.length,
       _unused: l0,
     };
@@ -61,18 +59,13 @@ async function waitForLog(page, text, timeout) {
   await page.waitForFunction((t) => document.getElementById('log').textContent.includes(t), text, { timeout });
 }
 
+let chromium;
 let browser;
 let consolePage;
 let failed = false;
 try {
-  browser = await chromium.launchPersistentContext(userDataDir, {
-    executablePath,
-    headless: true,
-    viewport: { width: 1280, height: 900 },
-    args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
-      '--disable-background-networking', '--disable-component-update', '--disable-sync',
-      '--enable-unsafe-swiftshader', '--ignore-gpu-blocklist'],
-  });
+  chromium = await launch();
+  browser = chromium.context;
   await browser.addInitScript(fakeGamepad);
   consolePage = browser.pages()[0] || (await browser.newPage());
   consolePage.on('pageerror', (e) => { log('console page error:', e.message); failed = true; });
@@ -199,6 +192,7 @@ try {
     latency_ms_max: during.latency_ms_max,
     participant_state_rate_hz: render.rate_hz,
     participant_fps: render.fps,
+    participant_pixel_ratio: render.pixel_ratio,
   };
   console.log(`E2E-RESULT ${JSON.stringify(result)}`);
 } catch (e) {
@@ -210,7 +204,6 @@ try {
     console.error('[e2e] console log:', text);
   }
 } finally {
-  if (browser) await browser.close();
-  rmSync(userDataDir, { recursive: true, force: true });
+  if (chromium) await chromium.close();
 }
 process.exit(failed ? 1 : 0);

@@ -3,8 +3,37 @@
 // into three's y-up.
 import * as THREE from 'three';
 
-// Lambert shading: cheap enough for software WebGL, and enough for these shapes.
+// Lambert shading for the small shapes. The large surfaces (terrain, floor) fill most
+// of the screen, and under software WebGL every lit pixel costs: their lighting is baked
+// into vertex colours once (the same model three.js's Lambert uses) and drawn unlit.
 const mat = (color, extra = {}) => new THREE.MeshLambertMaterial({ color, ...extra });
+
+/** The scene's lights (bomi frame: the sun's direction points towards it, z up). */
+export const LIGHT = {
+  sky: 0xdfefff,
+  ground: 0x4a5a3a,
+  hemisphere: 1.4,
+  sun: 1.6,
+  sunDirection: new THREE.Vector3(50, -30, 100).normalize(),
+};
+
+const skyLinear = new THREE.Color(LIGHT.sky);
+const groundLinear = new THREE.Color(LIGHT.ground);
+const hemi = new THREE.Color();
+
+/**
+ * `colour` (linear) lit by LIGHT on a surface of unit normal `n` (bomi frame), in
+ * place: what MeshLambertMaterial computes per pixel (sun irradiance max(0, n·l) plus
+ * the hemisphere's mix of ground and sky, times albedo / π).
+ */
+function bake(colour, n) {
+  const sun = LIGHT.sun * Math.max(0, n.dot(LIGHT.sunDirection));
+  hemi.copy(groundLinear).lerp(skyLinear, 0.5 * n.z + 0.5).multiplyScalar(LIGHT.hemisphere);
+  colour.r *= (sun + hemi.r) / Math.PI;
+  colour.g *= (sun + hemi.g) / Math.PI;
+  colour.b *= (sun + hemi.b) / Math.PI;
+  return colour;
+}
 
 /** Rotates `obj` so that its local `from` axis points along `to` (bomi vectors). */
 function align(obj, from, to) {
@@ -50,6 +79,8 @@ export function fixedWing() {
   return g;
 }
 
+const Y_AXIS = new THREE.Vector3(0, 1, 0);
+
 /** The arm: links between the joint origins the server sends, and the peg at the tip. */
 export class Arm {
   constructor() {
@@ -62,6 +93,8 @@ export class Arm {
     this.group.add(base);
     this.peg = new THREE.Mesh(new THREE.CylinderGeometry(0.008, 0.008, 1, 12), mat(0xc99a14));
     this.group.add(this.peg);
+    this.a = new THREE.Vector3(); // scratch: no allocation per frame
+    this.b = new THREE.Vector3();
   }
 
   /** Places the links along `points` (joint origins, then the tip). */
@@ -74,9 +107,11 @@ export class Arm {
       this.joints.push(joint);
       this.group.add(link, joint);
     }
+    const a = this.a;
+    const b = this.b;
     for (let i = 0; i < n; i++) {
-      const a = new THREE.Vector3(...points[i]);
-      const b = new THREE.Vector3(...points[i + 1]);
+      a.fromArray(points[i]);
+      b.fromArray(points[i + 1]);
       const last = i === n - 1;
       const mesh = last ? this.peg : this.links[i];
       this.links[i].visible = !last;
@@ -84,33 +119,44 @@ export class Arm {
       mesh.visible = len > 1e-6;
       mesh.position.copy(a).add(b).multiplyScalar(0.5);
       mesh.scale.set(1, Math.max(len, 1e-6), 1);
-      if (len > 1e-6) mesh.quaternion.setFromUnitVectors(new THREE.Vector3(0, 1, 0), b.clone().sub(a).normalize());
+      if (len > 1e-6) mesh.quaternion.setFromUnitVectors(Y_AXIS, b.sub(a).normalize());
       this.joints[i].position.copy(a);
       this.joints[i].visible = len > 1e-6 || i === 0;
     }
   }
 }
 
-/** Rolling terrain around the course, below its lowest gate. */
+/**
+ * Rolling terrain around the course, below its lowest gate: 32 × 32 quads (its hills
+ * are tens of metres wide), lit once.
+ */
 export function terrain(centre, size) {
-  const seg = 64;
+  const seg = 32;
   const geo = new THREE.PlaneGeometry(size, size, seg, seg);
   const pos = geo.attributes.position;
-  const colours = [];
-  const low = new THREE.Color(0x4f7d3a);
-  const high = new THREE.Color(0x9c8a5a);
+  const heights = [];
   for (let i = 0; i < pos.count; i++) {
     const x = pos.getX(i) + centre[0];
     const y = pos.getY(i) + centre[1];
-    const h = 3 * Math.sin(x / 37) * Math.cos(y / 29) + 1.5 * Math.sin((x + y) / 13) + 0.6 * Math.cos(x / 7.3 - y / 5.1);
+    const h = 3 * Math.sin(x / 37) * Math.cos(y / 29) + 1.5 * Math.sin((x + y) / 13);
     const edge = Math.min(1, Math.hypot(pos.getX(i), pos.getY(i)) / (size / 2));
     pos.setZ(i, h + 25 * edge * edge);
-    const c = low.clone().lerp(high, Math.min(1, Math.max(0, (h + 4) / 9 + edge * 0.6)));
-    colours.push(c.r, c.g, c.b);
+    heights.push([h, edge]);
   }
-  geo.setAttribute('color', new THREE.Float32BufferAttribute(colours, 3));
   geo.computeVertexNormals();
-  const mesh = new THREE.Mesh(geo, new THREE.MeshLambertMaterial({ vertexColors: true }));
+  const normals = geo.attributes.normal;
+  const colours = new Float32Array(3 * pos.count);
+  const low = new THREE.Color(0x4f7d3a);
+  const high = new THREE.Color(0x9c8a5a);
+  const c = new THREE.Color();
+  const n = new THREE.Vector3();
+  heights.forEach(([h, edge], i) => {
+    c.copy(low).lerp(high, Math.min(1, Math.max(0, (h + 4) / 9 + edge * 0.6)));
+    bake(c, n.fromBufferAttribute(normals, i)).toArray(colours, 3 * i);
+  });
+  geo.setAttribute('color', new THREE.BufferAttribute(colours, 3));
+  geo.deleteAttribute('normal');
+  const mesh = new THREE.Mesh(geo, new THREE.MeshBasicMaterial({ vertexColors: true }));
   mesh.position.set(centre[0], centre[1], 0);
   return mesh;
 }
@@ -121,7 +167,7 @@ export function gates(course, ground) {
   const rings = [];
   for (const gate of course.gate) {
     const r = gate.radius;
-    const ring = new THREE.Mesh(new THREE.TorusGeometry(r, Math.max(0.05, r * 0.07), 10, 40), mat(0xff8c1a, { emissive: 0x331800 }));
+    const ring = new THREE.Mesh(new THREE.TorusGeometry(r, Math.max(0.05, r * 0.07), 8, 32), mat(0xff8c1a, { emissive: 0x331800 }));
     ring.position.set(...gate.center);
     align(ring, [0, 0, 1], gate.normal);
     g.add(ring);
@@ -154,7 +200,8 @@ export function holes(course) {
     g.add(mark);
     marks.push(mark);
   }
-  const floor = new THREE.Mesh(new THREE.PlaneGeometry(6, 6), mat(0xb8bcc6));
+  const floorColour = bake(new THREE.Color(0xb8bcc6), new THREE.Vector3(0, 0, 1));
+  const floor = new THREE.Mesh(new THREE.PlaneGeometry(6, 6), new THREE.MeshBasicMaterial({ color: floorColour }));
   g.add(floor);
   const grid = new THREE.GridHelper(6, 24, 0x888888, 0xa0a4ae);
   grid.rotation.x = Math.PI / 2;

@@ -11,9 +11,13 @@ import * as models from './models.js';
 const INTRO_S = 5;
 
 const renderer = new THREE.WebGLRenderer({ antialias: false, powerPreference: 'high-performance' });
-// Adaptive resolution: the pixel ratio drops (to half at most) while the page renders
-// under 50 fps, and comes back when there is headroom.
+// Adaptive resolution: the pixel ratio drops (to MIN_RATIO at most) while the page
+// renders under 50 fps, and comes back when there is headroom. A smooth frame rate
+// matters more to a participant steering (or wearing a headset) than sharpness; under
+// software WebGL every pixel costs, and a third of the resolution is what reaches
+// about 55 fps on a loaded two-core machine.
 const MAX_RATIO = Math.min(window.devicePixelRatio, 2);
+const MIN_RATIO = 0.35;
 let pixelRatio = Math.min(MAX_RATIO, 1);
 renderer.setPixelRatio(pixelRatio);
 renderer.setSize(window.innerWidth, window.innerHeight);
@@ -23,17 +27,21 @@ document.body.appendChild(VRButton.createButton(renderer));
 
 const scene = new THREE.Scene();
 scene.background = new THREE.Color(0x9ec9f0);
-scene.fog = new THREE.Fog(0x9ec9f0, 60, 400);
-scene.add(new THREE.HemisphereLight(0xdfefff, 0x4a5a3a, 1.4));
-const sun = new THREE.DirectionalLight(0xffffff, 1.6);
-sun.position.set(50, 100, 30);
-scene.add(sun);
+// Fog for the drones' course (depth over hundreds of metres); the arm's bench, a few
+// metres across, has none (fog costs every pixel and would change nothing there).
+const fog = new THREE.Fog(0x9ec9f0, 60, 500);
+const L = models.LIGHT;
+scene.add(new THREE.HemisphereLight(L.sky, L.ground, L.hemisphere));
+const sun = new THREE.DirectionalLight(0xffffff, L.sun);
 
 // bomi's frame is z-up; three's is y-up: everything lives in `world`.
 const world = new THREE.Group();
 world.rotation.x = -Math.PI / 2;
 scene.add(world);
 world.updateMatrixWorld();
+// The sun shines from LIGHT's direction (bomi frame, turned into three's).
+sun.position.copy(L.sunDirection).applyQuaternion(world.quaternion).multiplyScalar(100);
+scene.add(sun);
 
 // The camera sits in a rig that follows the robot (in XR the headset moves the camera
 // inside the rig).
@@ -64,6 +72,7 @@ function build(s) {
   world.add(content);
   robot = null;
   arm = null;
+  colouredFor = NaN;
   const course = s.scene.course;
   if (s.scene.task === 'gates') {
     const xs = course.gate.map((g) => g.center[0]).concat(course.start.position[0]);
@@ -80,8 +89,7 @@ function build(s) {
     robot = s.scene.robot === 'fixed-wing' ? models.fixedWing() : models.quadrotor();
     content.add(robot);
     scene.background.set(0x9ec9f0);
-    scene.fog.near = 60;
-    scene.fog.far = 500;
+    scene.fog = fog;
   } else {
     const h = models.holes(course);
     content.add(h.group);
@@ -89,8 +97,7 @@ function build(s) {
     arm = new models.Arm();
     content.add(arm.group);
     scene.background.set(0xdde3ea);
-    scene.fog.near = 20;
-    scene.fog.far = 60;
+    scene.fog = null;
   }
 }
 
@@ -111,45 +118,63 @@ connect('participant', {
   },
 });
 
-// Scratch objects.
+// Scratch objects: nothing is allocated per frame.
 const v = new THREE.Vector3();
+const look = new THREE.Vector3();
+const bq = new THREE.Quaternion();
 const q = new THREE.Quaternion();
+const dir = new THREE.Vector3();
+const ahead = new THREE.Vector3();
+const identity = new THREE.Quaternion();
 const worldQ = new THREE.Quaternion().setFromEuler(world.rotation);
 // Camera axes in the body frame: looks along +x, up +z.
 const fpvFix = new THREE.Quaternion().setFromRotationMatrix(
   new THREE.Matrix4().makeBasis(new THREE.Vector3(0, -1, 0), new THREE.Vector3(0, 0, 1), new THREE.Vector3(-1, 0, 0)),
 );
+// The target the gates or holes were last coloured for (they change colour only then).
+let colouredFor;
 
 function toThree(p, out) {
   return out.set(p[0], p[1], p[2]).applyQuaternion(worldQ);
 }
 
+function colourTargets(trial) {
+  const target = trial ? trial.target : undefined;
+  if (target === colouredFor) return;
+  colouredFor = target;
+  targets.forEach((t, i) => {
+    const current = target === i;
+    const done = target !== undefined && target !== null && i < target;
+    t.material.emissive.setHex(current ? 0x22aa22 : done ? 0x000000 : 0x331800);
+    t.material.color.setHex(done ? 0x777777 : current ? 0x44dd44 : 0xff8c1a);
+  });
+}
+
 function place() {
   if (!state || !session) return;
   const p = state.pose.p;
-  const bq = new THREE.Quaternion(...state.pose.q);
+  bq.fromArray(state.pose.q);
   if (robot) {
-    robot.position.set(...p);
+    robot.position.fromArray(p);
     robot.quaternion.copy(bq);
   }
   if (arm && state.links.length) arm.update(state.links);
   const trial = state.trial;
-  targets.forEach((t, i) => {
-    const current = trial ? trial.target === i : false;
-    t.material.emissive.setHex(current ? 0x22aa22 : trial && trial.target !== null && i < trial.target ? 0x000000 : 0x331800);
-    t.material.color.setHex(trial && trial.target !== null && i < trial.target ? 0x777777 : current ? 0x44dd44 : 0xff8c1a);
-  });
+  colourTargets(trial);
 
   const elapsed = (performance.now() - activitySince) / 1000;
   const firstPerson = activity !== 'idle' && activity !== 'fitting' && elapsed > INTRO_S;
   const yaw = Math.atan2(2 * (bq.w * bq.z + bq.x * bq.y), 1 - 2 * (bq.y * bq.y + bq.z * bq.z));
   if (arm) {
-    // The arm: watched from the operator's side; first person closer to the tool.
-    const tip = p;
-    // First person: above the tool, looking down along it at the peg and the holes.
-    const eye = firstPerson ? [tip[0] - 0.12, tip[1] - 0.08, tip[2] + 0.55] : [-1.6, -1.9, 1.6];
-    rig.position.copy(toThree(eye, v));
-    const look = toThree(firstPerson ? tip : [0.6, 0, 0.4], new THREE.Vector3());
+    // The arm: watched from the operator's side; first person above the tool, looking
+    // down along it at the peg and the holes.
+    if (firstPerson) {
+      rig.position.copy(toThree([p[0] - 0.12, p[1] - 0.08, p[2] + 0.55], v));
+      toThree(p, look);
+    } else {
+      rig.position.copy(toThree([-1.6, -1.9, 1.6], v));
+      toThree([0.6, 0, 0.4], look);
+    }
     rig.quaternion.identity();
     camera.position.set(0, 0, 0);
     if (!renderer.xr.isPresenting) camera.lookAt(look);
@@ -159,25 +184,23 @@ function place() {
     q.copy(worldQ).multiply(bq).multiply(fpvFix);
     rig.quaternion.copy(q);
     if (!renderer.xr.isPresenting) camera.quaternion.identity();
-    if (robot) robot.visible = false;
   } else {
     // Third person: behind and above, along the heading.
     const back = 7;
-    const eye = [p[0] - back * Math.cos(yaw), p[1] - back * Math.sin(yaw), p[2] + 2.5];
-    rig.position.copy(toThree(eye, v));
+    rig.position.copy(toThree([p[0] - back * Math.cos(yaw), p[1] - back * Math.sin(yaw), p[2] + 2.5], v));
     rig.quaternion.identity();
-    if (!renderer.xr.isPresenting) camera.lookAt(toThree(p, new THREE.Vector3()));
-    if (robot) robot.visible = true;
+    if (!renderer.xr.isPresenting) camera.lookAt(toThree(p, look));
   }
-  if (robot && !firstPerson) robot.visible = true;
+  if (robot) robot.visible = !firstPerson;
 
   // The manoeuvre's arrow, in front of the robot (or at the arm's tip).
   const im = state.imitation;
   if (im && im.dof !== null) {
     const name = session.dofs[im.dof];
     const m = models.manoeuvre(name, im.sign);
-    const dir = new THREE.Vector3(...m.dir).normalize().applyQuaternion(arm ? new THREE.Quaternion() : bq);
-    const ahead = arm ? new THREE.Vector3(...p) : new THREE.Vector3(...p).add(new THREE.Vector3(firstPerson ? 4 : 0, 0, firstPerson ? -0.3 : 1.2).applyQuaternion(bq));
+    dir.fromArray(m.dir).normalize().applyQuaternion(arm ? identity : bq);
+    ahead.fromArray(p);
+    if (!arm) ahead.add(v.set(firstPerson ? 4 : 0, 0, firstPerson ? -0.3 : 1.2).applyQuaternion(bq));
     arrow.position.copy(ahead);
     arrow.setDirection(dir);
     arrow.setLength(arm ? 0.3 : 1.6, arm ? 0.1 : 0.45, arm ? 0.07 : 0.3);
@@ -213,12 +236,14 @@ renderer.setAnimationLoop(() => {
   const now = performance.now();
   if (now - fpsStart >= 1000) {
     stats.fps = (frames * 1000) / (now - fpsStart);
-    const next = stats.fps < 50 ? Math.max(0.5, pixelRatio * 0.8) : stats.fps > 58 ? Math.min(MAX_RATIO, pixelRatio * 1.1) : pixelRatio;
+    const next = stats.fps < 50 ? Math.max(MIN_RATIO, pixelRatio * 0.8) : stats.fps > 58 ? Math.min(MAX_RATIO, pixelRatio * 1.1) : pixelRatio;
     if (Math.abs(next - pixelRatio) > 0.01 && !renderer.xr.isPresenting) {
       pixelRatio = next;
       renderer.setPixelRatio(pixelRatio);
     }
     stats.pixelRatio = pixelRatio;
+    stats.drawCalls = renderer.info.render.calls;
+    stats.triangles = renderer.info.render.triangles;
     frames = 0;
     fpsStart = now;
   }

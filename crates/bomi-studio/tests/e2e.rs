@@ -127,11 +127,12 @@ async fn a_whole_session_in_headless_chromium() {
         .expect("the script prints its measurements");
     let m: serde_json::Value = serde_json::from_str(result).unwrap();
     println!(
-        "browser: {:.1} states/s, delay mean {:.1} ms (p95 {:.1}); participant page {:.1} fps",
+        "browser: {:.1} states/s, delay mean {:.1} ms (p95 {:.1}); participant page {:.1} fps at pixel ratio {}",
         m["state_rate_hz"].as_f64().unwrap(),
         m["latency_ms_mean"].as_f64().unwrap(),
         m["latency_ms_p95"].as_f64().unwrap(),
-        m["participant_fps"].as_f64().unwrap()
+        m["participant_fps"].as_f64().unwrap(),
+        m["participant_pixel_ratio"]
     );
     s.stop().await;
 

@@ -81,6 +81,19 @@ async fn next_state(ws: &mut Ws) -> serde_json::Value {
     }
 }
 
+/// A session of participant 1 with the quadrotor.
+const SETUP: &str = r#"{"action":"setup","participant":"1","robot":"quadrotor"}"#;
+
+/// A studio without a token (its study in `study`) and a console and a participant
+/// socket to it.
+async fn console_and_participant(study: &std::path::Path) -> (common::Running, Ws, Ws) {
+    let s = common::start(study, None).await;
+    let own = format!("http://{}", s.addr);
+    let console = ws(s.addr, "role=console", &own).await.unwrap();
+    let participant = ws(s.addr, "role=participant", &own).await.unwrap();
+    (s, console, participant)
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn http_needs_the_token() {
     let dir = tempfile::tempdir().unwrap();
@@ -138,14 +151,10 @@ async fn websocket_needs_the_token_and_its_own_origin() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn the_participant_page_can_never_arm() {
     let dir = tempfile::tempdir().unwrap();
-    let s = common::start(dir.path(), None).await;
-    let own = format!("http://{}", s.addr);
-    let mut console = ws(s.addr, "role=console", &own).await.unwrap();
-    let mut participant = ws(s.addr, "role=participant", &own).await.unwrap();
-    let setup = r#"{"action":"setup","participant":"1","robot":"quadrotor"}"#;
-    let r = act(&mut participant, setup).await;
+    let (s, mut console, mut participant) = console_and_participant(dir.path()).await;
+    let r = act(&mut participant, SETUP).await;
     assert_eq!(r["type"], "error", "{r}");
-    assert_eq!(act(&mut console, setup).await["type"], "ok");
+    assert_eq!(act(&mut console, SETUP).await["type"], "ok");
     let r = act(&mut console, r#"{"action":"trial","condition":"gamepad"}"#).await;
     assert_eq!(r["type"], "ok", "{r}");
     act(&mut console, r#"{"action":"disarm"}"#).await;
@@ -175,12 +184,8 @@ async fn the_participant_page_can_never_arm() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn only_the_console_answers_questionnaires_and_only_for_conditions_run() {
     let dir = tempfile::tempdir().unwrap();
-    let s = common::start(dir.path(), None).await;
-    let own = format!("http://{}", s.addr);
-    let mut console = ws(s.addr, "role=console", &own).await.unwrap();
-    let mut participant = ws(s.addr, "role=participant", &own).await.unwrap();
-    let setup = r#"{"action":"setup","participant":"1","robot":"quadrotor"}"#;
-    assert_eq!(act(&mut console, setup).await["type"], "ok");
+    let (s, mut console, mut participant) = console_and_participant(dir.path()).await;
+    assert_eq!(act(&mut console, SETUP).await["type"], "ok");
     let tlx = r#"{"action":"tlx","condition":"remote","ratings":[10,20,30,40,50,60]}"#;
     let r = act(&mut console, tlx).await;
     assert!(
