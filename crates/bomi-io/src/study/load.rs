@@ -443,25 +443,41 @@ impl StudyData {
         }
     }
 
+    /// Reads the table at `path` with `columns`, flagging rows of the wrong width; a table
+    /// that cannot be read is a problem (the report then has no `what`) and gives `None`.
+    fn read_table(
+        &mut self,
+        study: &Study,
+        path: &Path,
+        columns: &[&str],
+        what: &str,
+    ) -> Option<Table> {
+        match Table::read_or_new(path, columns) {
+            Ok(table) => {
+                self.check_widths(study, path, &table);
+                Some(table)
+            }
+            Err(e) => {
+                self.problem(
+                    study,
+                    path,
+                    None,
+                    format!("{e}; the report has no {what}"),
+                    format!("restore the header: {}", columns.join(" ")),
+                );
+                None
+            }
+        }
+    }
+
     fn load_trials(&mut self, study: &Study) {
         let path = study.root().join(TRIALS);
         if !path.exists() {
             return;
         }
-        let table = match Table::read_or_new(&path, &TRIAL_COLUMNS) {
-            Ok(t) => t,
-            Err(e) => {
-                self.problem(
-                    study,
-                    &path,
-                    None,
-                    format!("{e}; the report has no trials"),
-                    format!("restore the header: {}", TRIAL_COLUMNS.join(" ")),
-                );
-                return;
-            }
+        let Some(table) = self.read_table(study, &path, &TRIAL_COLUMNS, "trials") else {
+            return;
         };
-        self.check_widths(study, &path, &table);
         for row in &table.rows {
             let cells = table.cells(row);
             let participant = cells.get("participant_id").unwrap_or_default().to_string();
@@ -494,20 +510,9 @@ impl StudyData {
             return;
         }
         let columns = super::questionnaire_columns();
-        let table = match Table::read_or_new(&path, &columns) {
-            Ok(t) => t,
-            Err(e) => {
-                self.problem(
-                    study,
-                    &path,
-                    None,
-                    format!("{e}; the report has no questionnaires"),
-                    format!("restore the header: {}", columns.join(" ")),
-                );
-                return;
-            }
+        let Some(table) = self.read_table(study, &path, &columns, "questionnaires") else {
+            return;
         };
-        self.check_widths(study, &path, &table);
         for row in &table.rows {
             let cells = table.cells(row);
             let participant = cells.get("participant_id").unwrap_or_default().to_string();
