@@ -433,16 +433,19 @@ pub struct SimulateArgs {
 #[derive(Debug, Args)]
 pub struct RunArgs {
     /// The body source: `synthetic://ID?robot=R&seed=S&rate=HZ` (a synthetic
-    /// participant), `vmc://[ADDR]:39539` (VMC over OSC, e.g. SlimeVR), or
-    /// `replay://FILE?speed=1` (a recording or motion-capture file).
+    /// participant), `vmc://[ADDR]:39539` (VMC over OSC, e.g. SlimeVR),
+    /// `natnet://HOST` (OptiTrack Motive), `vrpn://TRACKER@HOST[:3883]`,
+    /// `ros2://TOPIC` (PoseStamped, feature `ros2`), or `replay://FILE?speed=1` (a
+    /// recording or motion-capture file). Options of each: docs/live.md.
     #[arg(long, value_name = "SPEC")]
     pub source: String,
     /// The interface, written by `bomi fit`.
     #[arg(long, value_name = "mapping.json")]
     pub mapping: PathBuf,
     /// Where commands go: `stdout://`, `udp://HOST:PORT?format=json|binary`,
-    /// `sim://ROBOT?task=gates|peg` (the simulator), or
-    /// `mavlink://udpout:HOST:PORT?mode=manual|velocity` (a real robot: needs --arm).
+    /// `sim://ROBOT?task=gates|peg` (the simulator), or a real robot, which needs --arm:
+    /// `mavlink://udpout:HOST:PORT?mode=manual|velocity`, `ros2://TOPIC?type=twist`
+    /// (feature `ros2`), `crazyflie://URI` (feature `crazyflie`).
     #[arg(long, value_name = "SPEC")]
     pub sink: String,
     /// Built-in robot profile (default: the one whose DoFs are the mapping's).

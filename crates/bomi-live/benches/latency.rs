@@ -18,7 +18,7 @@ use bomi_core::robot::RobotProfile;
 use bomi_io::recording::RecordingMeta;
 use bomi_live::recorder::{Recorder, DEFAULT_CAPACITY};
 use bomi_live::runner::{run, RunConfig, RunSummary};
-use bomi_live::source::vmc::{encode_frame, VmcSource, STANDING_BONES};
+use bomi_live::source::vmc::{standing_frame, VmcSource};
 use bomi_live::spec::Spec;
 use bomi_live::{Pipeline, ShaperConfig};
 
@@ -47,19 +47,7 @@ fn packets(n: usize, rate: f64) -> Vec<Vec<u8>> {
     (0..n)
         .map(|k| {
             let t = k as f64 / rate;
-            let half = (0.1 * (std::f64::consts::TAU * 0.5 * t).sin()) as f32;
-            let bones: Vec<(&str, [f32; 3], [f32; 4])> = STANDING_BONES
-                .iter()
-                .map(|&(name, p)| {
-                    let q = if name == "Chest" {
-                        [0.0, 0.0, half.sin(), half.cos()]
-                    } else {
-                        [0.0, 0.0, 0.0, 1.0]
-                    };
-                    (name, p, q)
-                })
-                .collect();
-            encode_frame(&bones, t as f32)
+            standing_frame(0.2 * (std::f64::consts::TAU * 0.5 * t).sin(), t as f32)
         })
         .collect()
 }

@@ -21,7 +21,7 @@ use bomi_io::recording::{read_recording, RecordingMeta};
 use bomi_live::recorder::Recorder;
 use bomi_live::runner::{run, RunConfig};
 use bomi_live::shaper::FailsafeReason;
-use bomi_live::source::vmc::{encode_frame, VmcSource, STANDING_BONES};
+use bomi_live::source::vmc::{encode_frame, standing_frame, VmcSource};
 use bomi_live::spec::Spec;
 use bomi_live::{Pipeline, ShaperConfig, ShaperState};
 
@@ -93,19 +93,10 @@ fn mapping() -> Mapping {
 /// Frame `k` of the sender: the standing body, the chest rolling slowly.
 fn frame_packet(k: u64) -> Vec<u8> {
     let t = k as f64 / RATE_HZ;
-    let half = (10f64.to_radians() * (std::f64::consts::TAU * 0.5 * t).sin() / 2.0) as f32;
-    let bones: Vec<(&str, [f32; 3], [f32; 4])> = STANDING_BONES
-        .iter()
-        .map(|&(name, p)| {
-            let q = if name == "Chest" {
-                [0.0, 0.0, half.sin(), half.cos()]
-            } else {
-                [0.0, 0.0, 0.0, 1.0]
-            };
-            (name, p, q)
-        })
-        .collect();
-    encode_frame(&bones, t as f32)
+    standing_frame(
+        10f64.to_radians() * (std::f64::consts::TAU * 0.5 * t).sin(),
+        t as f32,
+    )
 }
 
 /// The malformed packets injected, in turn: cut in the middle, not OSC at all, and a

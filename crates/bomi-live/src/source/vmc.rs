@@ -177,6 +177,25 @@ pub fn encode_frame(bones: &[(&str, [f32; 3], [f32; 4])], time: f32) -> Vec<u8> 
     bundle(&elements)
 }
 
+/// [`encode_frame`] of [`STANDING_BONES`] with the chest rotated by `chest_angle` radians
+/// about Unity's z axis (a roll of the torso) and every other bone at identity: a moving
+/// but simple performer for senders in tests and benchmarks.
+pub fn standing_frame(chest_angle: f64, time: f32) -> Vec<u8> {
+    let half = (chest_angle / 2.0) as f32;
+    let bones: Vec<(&str, [f32; 3], [f32; 4])> = STANDING_BONES
+        .iter()
+        .map(|&(name, p)| {
+            let q = if name == "Chest" {
+                [0.0, 0.0, half.sin(), half.cos()]
+            } else {
+                [0.0, 0.0, 0.0, 1.0]
+            };
+            (name, p, q)
+        })
+        .collect();
+    encode_frame(&bones, time)
+}
+
 #[derive(Debug, Clone, Copy)]
 struct BoneState {
     local: Pose,
