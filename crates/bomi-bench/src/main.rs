@@ -236,6 +236,19 @@ fn median(v: &[f64]) -> f64 {
 }
 
 /// Seconds taken by `f`, and its result.
+/// Runs `f` for at least [`WARM_UP_S`]: the first ~0.1 s of back-to-back millisecond fits
+/// on this machine run up to 3× slower than the rest (the second core and the clock are
+/// still waking up), which one untimed call does not cover.
+fn warm_up<T>(mut f: impl FnMut() -> T) {
+    let start = Instant::now();
+    while start.elapsed().as_secs_f64() < WARM_UP_S {
+        black_box(f());
+    }
+}
+
+/// Seconds of untimed calls before each timed series.
+const WARM_UP_S: f64 = 0.3;
+
 fn timed<T>(f: impl FnOnce() -> T) -> (f64, T) {
     let t = Instant::now();
     let r = f();
@@ -295,6 +308,7 @@ fn fit(table: &Path, methods: &[MethodSpec], repeats: usize) -> Result<Value> {
             (true, Some(b), Some(pk)) => Some(pk.saturating_sub(b)),
             _ => None,
         };
+        warm_up(|| spec.fit(black_box(&ds)).map(black_box));
         let times: Vec<f64> = (0..repeats)
             .map(|_| timed(|| spec.fit(black_box(&ds)).map(black_box)).0)
             .collect();

@@ -1,13 +1,15 @@
 //! The one pass over the samples that every fit starts from: second moments of
 //! `z = [x, u]`, shifted by a reference sample, grouped by (phase group, fold).
 //!
-//! * Samples are batched while consecutive samples share a group (phases and repetitions
-//!   are contiguous intervals) and added [`BATCH`] at a time, a rank-8 update that keeps
-//!   each scatter row in registers for eight samples instead of one; a change of group
-//!   flushes a zero-padded batch.
+//! * Consecutive samples of one group (phases and repetitions are contiguous intervals)
+//!   are packed, shifted, into a block of rows that stays in L1, and added to the group's
+//!   Gram matrix by the register-tiled kernel of [`gram`]; a change of group or a full
+//!   block flushes.
 //! * The samples are cut into chunks whose boundaries depend only on n, accumulated in
 //!   parallel and merged in order, so the result is the same bit for bit whatever the
 //!   number of threads.
+
+mod gram;
 
 use std::ops::Range;
 
@@ -15,15 +17,16 @@ use rayon::prelude::*;
 
 use crate::dataset::Dataset;
 use crate::linalg::Moments;
+use gram::TilePlan;
 
-/// Rows accumulated per kernel call.
-const BATCH: usize = 8;
+/// Bytes of one block of packed rows (a part of L1, beside the tile's row of C).
+const BLOCK_BYTES: usize = 16 * 1024;
 
 /// Fewest samples in a chunk of the parallel pass.
-const MIN_CHUNK: usize = 4096;
+const MIN_CHUNK: usize = 1024;
 
 /// Most chunks the pass is cut into (bounds the partial accumulators alive at once).
-const MAX_CHUNKS: usize = 16;
+const MAX_CHUNKS: usize = 32;
 
 /// Grouped moments of `ds`'s samples, shifted by `shift`: `group_of(i)` is sample i's
 /// group in `0..groups`. Returns one [`Moments`] per group.
@@ -33,149 +36,133 @@ pub(crate) fn grouped_moments(
     groups: usize,
     group_of: impl Fn(usize) -> usize + Sync,
 ) -> Vec<Moments> {
-    let (p, d, n) = (ds.n_features(), ds.n_dofs(), ds.len());
+    let (q, n) = (ds.n_features() + ds.n_dofs(), ds.len());
+    // A packed row: z − shift, a 1 (whose column collects the sums), zeros to a multiple of 4.
+    let plan = TilePlan::new(q, (q + 1).next_multiple_of(4));
     let chunk = MIN_CHUNK.max(n.div_ceil(MAX_CHUNKS));
     let starts: Vec<usize> = (0..n).step_by(chunk).collect();
     let partials: Vec<Partial> = starts
         .par_iter()
         .map(|&start| {
-            let mut part = Partial::new(p, d, groups);
-            let rows = start..(start + chunk).min(n);
-            part.add_rows(ds, shift, rows, &group_of, add_batch);
+            let mut part = Partial::new(&plan, groups);
+            part.add_rows(ds, shift, start..(start + chunk).min(n), &group_of);
             part
         })
         .collect();
-    let mut total = Partial::new(p, d, groups);
+    let mut total = Partial::new(&plan, groups);
     for part in &partials {
         total.merge(part);
     }
-    let q = p + d;
-    total
-        .groups
-        .into_iter()
-        .map(|m| m.unwrap_or_else(|| Moments::new(q)))
-        .collect()
+    total.groups.iter().map(|g| total.moments(q, g)).collect()
 }
 
-/// A kernel: adds the BATCH shifted rows of a batch (row-major, q per row) to moments.
-type Kernel = fn(&mut Moments, &[f64], usize);
+/// The Gram matrix of one group's packed rows, and how many rows it holds.
+#[derive(Debug, Clone, PartialEq)]
+struct Gram {
+    n: usize,
+    c: Vec<f64>,
+}
 
-/// The moments of one chunk, one per group, allocated when the group first occurs.
+/// The Gram matrices of one chunk, one per group, allocated when the group first occurs.
 #[derive(Debug, Clone)]
-struct Partial {
-    p: usize,
-    d: usize,
-    groups: Vec<Option<Moments>>,
+struct Partial<'a> {
+    plan: &'a TilePlan,
+    groups: Vec<Option<Gram>>,
 }
 
-impl Partial {
-    fn new(p: usize, d: usize, groups: usize) -> Partial {
+impl<'a> Partial<'a> {
+    fn new(plan: &'a TilePlan, groups: usize) -> Partial<'a> {
         Partial {
-            p,
-            d,
+            plan,
             groups: vec![None; groups],
         }
     }
 
-    fn group(&mut self, g: usize) -> &mut Moments {
-        let q = self.p + self.d;
-        self.groups[g].get_or_insert_with(|| Moments::new(q))
+    fn group(&mut self, g: usize) -> &mut Gram {
+        let w = self.plan.width();
+        self.groups[g].get_or_insert_with(|| Gram {
+            n: 0,
+            c: vec![0.0; w * w],
+        })
     }
 
-    /// Accumulates the samples `rows` of `ds` with `kernel`.
+    /// Accumulates the samples `rows` of `ds`, a run of one group at a time.
     fn add_rows(
         &mut self,
         ds: &Dataset,
         shift: &[f64],
         rows: Range<usize>,
         group_of: &impl Fn(usize) -> usize,
-        kernel: Kernel,
     ) {
-        let (p, q) = (self.p, self.p + self.d);
-        let mut batch = vec![0.0; BATCH * q];
-        let mut filled = 0;
-        let mut current = None;
-        for i in rows {
-            let g = group_of(i);
-            if current != Some(g) || filled == BATCH {
-                if let Some(prev) = current {
-                    self.flush(prev, &mut batch, filled, kernel);
-                }
-                current = Some(g);
-                filled = 0;
+        let w = self.plan.width();
+        let capacity = (BLOCK_BYTES / (8 * w)).max(8);
+        let mut block = vec![0.0; capacity * w];
+        let mut start = rows.start;
+        while start < rows.end {
+            let g = group_of(start);
+            let mut end = start + 1;
+            while end < rows.end && group_of(end) == g {
+                end += 1;
             }
-            let row = &mut batch[filled * q..(filled + 1) * q];
-            for ((o, &v), &s) in row[..p].iter_mut().zip(ds.x_row(i)).zip(&shift[..p]) {
-                *o = v - s;
+            for from in (start..end).step_by(capacity) {
+                let to = (from + capacity).min(end);
+                pack(ds, shift, from..to, &mut block, w);
+                self.flush(g, &block, to - from);
             }
-            for ((o, &v), &s) in row[p..].iter_mut().zip(ds.u_row(i)).zip(&shift[p..]) {
-                *o = v - s;
-            }
-            filled += 1;
-        }
-        if let Some(prev) = current {
-            self.flush(prev, &mut batch, filled, kernel);
+            start = end;
         }
     }
 
-    /// Adds the first `filled` rows of `batch` to group `g`: the rest are zeroed, and
-    /// zero rows add nothing.
-    fn flush(&mut self, g: usize, batch: &mut [f64], filled: usize, kernel: Kernel) {
-        let q = self.p + self.d;
-        batch[filled * q..].fill(0.0);
-        let m = self.group(g);
-        m.n += filled;
-        kernel(m, batch, q);
+    /// Adds the first `filled` rows of `block` to group `g`.
+    fn flush(&mut self, g: usize, block: &[f64], filled: usize) {
+        let plan = self.plan;
+        let gram = self.group(g);
+        gram.n += filled;
+        plan.add(&mut gram.c, block, filled);
     }
 
     fn merge(&mut self, other: &Partial) {
-        for (g, m) in other.groups.iter().enumerate() {
-            if let Some(m) = m {
-                self.group(g).merge(m);
+        for (g, gram) in other.groups.iter().enumerate() {
+            if let Some(gram) = gram {
+                let mine = self.group(g);
+                mine.n += gram.n;
+                mine.c.iter_mut().zip(&gram.c).for_each(|(a, b)| *a += b);
             }
         }
     }
-}
 
-/// Adds BATCH shifted rows (row-major in `batch`) to `m`'s sums and scatter (not its
-/// count), with AVX2 where the processor has it. Both paths perform the same operations
-/// in the same order, so the result is bit-identical either way.
-fn add_batch(m: &mut Moments, batch: &[f64], q: usize) {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the processor supports AVX2, checked just above.
-        unsafe { add_batch_avx2(m, batch, q) };
-        return;
-    }
-    add_batch_portable(m, batch, q);
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn add_batch_avx2(m: &mut Moments, batch: &[f64], q: usize) {
-    add_batch_body(m, batch, q);
-}
-
-fn add_batch_portable(m: &mut Moments, batch: &[f64], q: usize) {
-    add_batch_body(m, batch, q);
-}
-
-#[inline(always)]
-fn add_batch_body(m: &mut Moments, batch: &[f64], q: usize) {
-    let rows: [&[f64]; BATCH] = std::array::from_fn(|b| &batch[b * q..(b + 1) * q]);
-    for i in 0..q {
-        let a: [f64; BATCH] = std::array::from_fn(|b| rows[b][i]);
-        m.sum[i] += a.iter().sum::<f64>();
-        let tail = m.scatter_row_tail(i);
-        let len = tail.len();
-        let r: [&[f64]; BATCH] = std::array::from_fn(|b| &rows[b][i..i + len]);
-        for k in 0..len {
-            let mut acc = 0.0;
-            for b in 0..BATCH {
-                acc += a[b] * r[b][k];
-            }
-            tail[k] += acc;
+    /// The moments of q-vectors held in a group's Gram matrix (empty for a group that
+    /// never occurred).
+    fn moments(&self, q: usize, gram: &Option<Gram>) -> Moments {
+        let mut m = Moments::new(q);
+        let Some(gram) = gram else { return m };
+        let w = self.plan.width();
+        m.n = gram.n;
+        for i in 0..q {
+            let row = &gram.c[i * w..(i + 1) * w];
+            m.sum[i] = row[q];
+            m.scatter_row_tail(i).copy_from_slice(&row[i..q]);
         }
+        m
+    }
+}
+
+/// Writes samples `rows` of `ds` into `block`'s `w`-wide rows as packed rows: z − shift in
+/// the first `q = p + d` columns, then a 1 (the padding after it is left as it is).
+fn pack(ds: &Dataset, shift: &[f64], rows: Range<usize>, block: &mut [f64], w: usize) {
+    let (p, d) = (ds.n_features(), ds.n_dofs());
+    let (sx, su) = shift.split_at(p);
+    let x = ds.x()[rows.start * p..rows.end * p].chunks_exact(p);
+    let u = ds.u()[rows.start * d..rows.end * d].chunks_exact(d);
+    for ((out, xr), ur) in block.chunks_exact_mut(w).zip(x).zip(u) {
+        let (ox, ou) = out[..p + d].split_at_mut(p);
+        for ((o, &v), &s) in ox.iter_mut().zip(xr).zip(sx) {
+            *o = v - s;
+        }
+        for ((o, &v), &s) in ou.iter_mut().zip(ur).zip(su) {
+            *o = v - s;
+        }
+        out[p + d] = 1.0;
     }
 }
 
@@ -238,21 +225,18 @@ mod tests {
         }
     }
 
-    /// The dispatched path (AVX2 where the processor has it) and the portable one give
-    /// bit-identical moments.
+    /// The result does not depend on the number of threads, bit for bit.
     #[test]
-    fn dispatched_and_portable_paths_agree() {
+    fn moments_do_not_depend_on_the_thread_count() {
         let ds = crate::method::testdata::mixed(&[[1.0, 0.5], [0.2, -1.0], [0.3, 0.3]], 0.1);
         let shift = vec![0.5; ds.n_features() + ds.n_dofs()];
-        let group_of = |i: usize| (i / 7) % 3;
-        let mut fast = Partial::new(ds.n_features(), ds.n_dofs(), 3);
-        let mut portable = fast.clone();
-        for (part, kernel) in [
-            (&mut fast, add_batch as Kernel),
-            (&mut portable, add_batch_portable),
-        ] {
-            part.add_rows(&ds, &shift, 0..ds.len(), &group_of, kernel);
-        }
-        assert_eq!(fast.groups, portable.groups);
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| grouped_moments(&ds, &shift, 3, |i| (i / 7) % 3))
+        };
+        assert_eq!(run(1), run(3));
     }
 }
