@@ -40,6 +40,7 @@ import warnings
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 OPENBLAS_VARS = ("OPENBLAS_CORETYPE", "OPENBLAS_L2_SIZE")
+SK_FIT = os.path.join(HERE, "sk_fit.py")
 
 
 def parse_args():
@@ -550,6 +551,11 @@ def fit_tables(args, bench, bomi, threads, env, shapes, repeats, tables):
                 w, rss = time_v([bomi, "fit", path, "--method", name, "--out", out_json], env)
                 walls.append(w)
                 cli_rss = max(cli_rss or 0, rss or 0) or None
+            script = []
+            for _ in range(repeats(n, "script", name)):
+                w, _ = time_v([sys.executable, SK_FIT, path, name, out_json, "--threads",
+                               str(threads)], env)
+                script.append(w)
             diff = float(np.max(np.abs(sk_r2 - np.array(bm["r2_per_dof"]))))
             row = {
                 "n": n, "p": p, "d": d, "method": name,
@@ -557,6 +563,7 @@ def fit_tables(args, bench, bomi, threads, env, shapes, repeats, tables):
                 "bomi_lib_s": bm["median_s"], "bomi_lib_times_s": bm["times_s"],
                 "bomi_cli_s": med(walls), "bomi_cli_times_s": walls,
                 "bomi_cli_peak_rss_bytes": cli_rss,
+                "sklearn_script_s": med(script), "sklearn_script_times_s": script,
                 "bomi_read_s": lib["read_s"], "x_bytes": lib["x_bytes"],
                 "bomi_peak_rss_after_read_bytes": lib["peak_rss_after_read_bytes"],
                 "bomi_rss_after_read_bytes": lib["rss_after_read_bytes"],
@@ -691,7 +698,8 @@ def report(fit_rows, grid, bw, sizes, threads):
     print("\n" + "=" * 120)
     print(f"fit: median seconds per fit; ratio = scikit-learn / bomi; {threads} thread(s) per side")
     print(f"{'n':>8} {'p':>3} {'d':>2} {'method':16s} {'sklearn ms':>10} {'bomi ms':>10} "
-          f"{'ratio':>9} {'min ratio':>9} {'bomi cli ms':>11} {'ratio':>9} {'R² sklearn':>11} "
+          f"{'ratio':>9} {'min ratio':>9} {'bomi cli ms':>11} {'ratio':>9} {'script ms':>10} "
+          f"{'ratio':>9} {'R² sklearn':>11} "
           f"{'R² bomi':>11} {'|ΔR²|':>8} {'check':>8}")
     for r in fit_rows:
         chk = r.get("check", {}).get("r2_max_abs_diff", r["r2_max_abs_diff"])
@@ -699,9 +707,14 @@ def report(fit_rows, grid, bw, sizes, threads):
               f"{fmt_ms(r['bomi_lib_s'])} {fmt_ratio(r['sklearn_s'], r['bomi_lib_s'])} "
               f"{fmt_ratio(min(r['sklearn_times_s']), min(r['bomi_lib_times_s']))} "
               f"{fmt_ms(r['bomi_cli_s']):>11} {fmt_ratio(r['sklearn_s'], r['bomi_cli_s'])} "
+              f"{fmt_ms(r.get('sklearn_script_s'))} "
+              f"{fmt_ratio(r.get('sklearn_script_s'), r['bomi_cli_s'])} "
               f"{r['sklearn_r2']:11.7f} {r['bomi_r2']:11.7f} {r['r2_max_abs_diff']:8.1e} "
               f"{chk:8.1e}{'' if r['r2_match'] else '  MISMATCH'}")
     print("min ratio: of the fastest runs (less sensitive to other work on the machine).")
+    print("bomi cli: `bomi fit` wall time, ratio against the in-process fit; script: "
+          "bench/sk_fit.py's wall time (start, imports, pandas read, fit, write), ratio "
+          "script / `bomi fit`.")
     print("|ΔR²|: largest per-DoF difference of the R² on the training table; for ridge and lasso,")
     print("'check' compares with scikit-learn's exact re-derivation (per-fold scaling; lasso at tol 1e-8).")
     sk_s = grid["sklearn_s"]
@@ -734,6 +747,9 @@ def report(fit_rows, grid, bw, sizes, threads):
         "fit_20k_ratio_of_minima_min": min(min(r["sklearn_times_s"]) / min(r["bomi_lib_times_s"])
                                            for r in at20),
         "fit_20k_ratio_cli_min": min(r["sklearn_s"] / r["bomi_cli_s"] for r in at20),
+        "fit_20k_ratio_script_over_cli_min": min(
+            (r["sklearn_script_s"] / r["bomi_cli_s"] for r in at20 if r.get("sklearn_script_s")),
+            default=None),
         "grid_ratio_library": sk_s / grid["bomi_grid_s"],
         "grid_ratio_compare": sk_s / grid["bomi_compare_s"],
         "grid_ratio_evaluate_cli": sk_s / grid["bomi_evaluate_cli_s"],
@@ -764,15 +780,18 @@ def markdown(path):
     print(f"Memory bandwidth: {bw['one_thread_gb_s']:.1f} GB/s on one thread, "
           f"{bw['all_threads_gb_s']:.1f} GB/s on {bw['threads']}.\n")
     print("| n | p | d | method | scikit-learn ms | bomi ms | ratio | ratio of minima | "
-          "`bomi fit` ms | ratio | R² scikit-learn | R² bomi | \\|ΔR²\\| | check \\|ΔR²\\| |")
-    print("|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+          "`bomi fit` ms | ratio | script ms | script / `bomi fit` | R² scikit-learn | R² bomi | "
+          "\\|ΔR²\\| | check \\|ΔR²\\| |")
+    print("|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for f in r["fits"]:
         chk = f.get("check", {}).get("r2_max_abs_diff")
         print(f"| {f['n']} | {f['p']} | {f['d']} | {f['method']} | {f['sklearn_s'] * 1e3:.2f} | "
               f"{f['bomi_lib_s'] * 1e3:.3f} | {f['sklearn_s'] / f['bomi_lib_s']:.0f}× | "
               f"{min(f['sklearn_times_s']) / min(f['bomi_lib_times_s']):.0f}× | "
               f"{f['bomi_cli_s'] * 1e3:.1f} | {f['sklearn_s'] / f['bomi_cli_s']:.1f}× | "
-              f"{f['sklearn_r2']:.7f} | {f['bomi_r2']:.7f} | {f['r2_max_abs_diff']:.1e} | "
+              + (f"{sc * 1e3:.0f} | {sc / f['bomi_cli_s']:.0f}× | "
+                 if (sc := f.get("sklearn_script_s")) else "| | ")
+              + f"{f['sklearn_r2']:.7f} | {f['bomi_r2']:.7f} | {f['r2_max_abs_diff']:.1e} | "
               f"{'' if chk is None else f'{chk:.1e}'} |")
     print("\n| grid, " + f"{g['datasets']} datasets | seconds | scikit-learn / bomi |")
     print("|---|---:|---:|")
@@ -831,6 +850,8 @@ def main(args):
             return 11 if quick else (21 if n <= 20_000 else (7 if n <= 200_000 else 5))
         if side == "cli":
             return 2 if quick else (5 if n <= 20_000 else 3)
+        if side == "script":
+            return 1 if quick or n > 20_000 else 3
         if quick:
             return 1 if method == "lasso" and n > 1_000 else 3
         return 5 if n <= 20_000 else (3 if n <= 200_000 else 2)

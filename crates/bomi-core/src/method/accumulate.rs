@@ -2,15 +2,20 @@
 //! `z = [x, u]`, shifted by a reference sample, grouped by (phase group, fold).
 //!
 //! * Consecutive samples of one group (phases and repetitions are contiguous intervals)
-//!   are packed, shifted, into a block of rows that stays in L1, and added to the group's
-//!   Gram matrix by the register-tiled kernel of [`gram`]; a change of group or a full
-//!   block flushes.
+//!   form a run. A run is packed, shifted, a block of rows at a time into L1, and each
+//!   block is added to a Gram matrix by the register-tiled kernel of [`gram`].
+//! * Only the commands that vary in a run are packed: the others equal their shift on
+//!   every sample of the run, so their sums and products are exactly zero. During DoF j's
+//!   manoeuvres only u_j moves and at rest none does, which removes most of the command
+//!   columns from the arithmetic. Gram matrices are kept per (group, commands packed) and
+//!   spread into the group's full moments at the end.
 //! * The samples are cut into chunks whose boundaries depend only on n, accumulated in
 //!   parallel and merged in order, so the result is the same bit for bit whatever the
 //!   number of threads.
 
 mod gram;
 
+use std::collections::BTreeMap;
 use std::ops::Range;
 
 use rayon::prelude::*;
@@ -36,54 +41,71 @@ pub(crate) fn grouped_moments(
     groups: usize,
     group_of: impl Fn(usize) -> usize + Sync,
 ) -> Vec<Moments> {
-    let (q, n) = (ds.n_features() + ds.n_dofs(), ds.len());
-    // A packed row: z − shift, a 1 (whose column collects the sums), zeros to a multiple of 4.
-    let plan = TilePlan::new(q, (q + 1).next_multiple_of(4));
+    let (p, d, n) = (ds.n_features(), ds.n_dofs(), ds.len());
+    // The tile plans of packed rows with p features and m = 0..=d commands.
+    let plans: Vec<TilePlan> = (0..=d).map(|m| TilePlan::for_columns(p + m)).collect();
     let chunk = MIN_CHUNK.max(n.div_ceil(MAX_CHUNKS));
     let starts: Vec<usize> = (0..n).step_by(chunk).collect();
     let partials: Vec<Partial> = starts
         .par_iter()
         .map(|&start| {
-            let mut part = Partial::new(&plan, groups);
+            let mut part = Partial::new(&plans);
             part.add_rows(ds, shift, start..(start + chunk).min(n), &group_of);
             part
         })
         .collect();
-    let mut total = Partial::new(&plan, groups);
-    for part in &partials {
+    let mut total = Partial::new(&plans);
+    for part in partials {
         total.merge(part);
     }
-    total.groups.iter().map(|g| total.moments(q, g)).collect()
+    let mut moments = vec![Moments::new(p + d); groups];
+    for ((g, commands), gram) in &total.grams {
+        gram.spread_into(&mut moments[*g], p, commands, plans[commands.len()].width());
+    }
+    moments
 }
 
-/// The Gram matrix of one group's packed rows, and how many rows it holds.
+/// The Gram matrix of packed rows (`width × width`, row-major), and how many rows it holds.
 #[derive(Debug, Clone, PartialEq)]
 struct Gram {
     n: usize,
     c: Vec<f64>,
 }
 
-/// The Gram matrices of one chunk, one per group, allocated when the group first occurs.
+impl Gram {
+    /// Adds these sums to `m`: packed column k < p is feature k, column p + i is command
+    /// `commands[i]` (ascending), column p + commands.len() is the column of ones.
+    fn spread_into(&self, m: &mut Moments, p: usize, commands: &[usize], width: usize) {
+        let cols = p + commands.len();
+        let full = |k: usize| if k < p { k } else { p + commands[k - p] };
+        m.n += self.n;
+        for a in 0..cols {
+            let row = &self.c[a * width..(a + 1) * width];
+            let i = full(a);
+            m.sum[i] += row[cols];
+            let tail = m.scatter_row_tail(i);
+            // The map is increasing, so the upper triangle stays the upper triangle.
+            for (b, &v) in row.iter().enumerate().take(cols).skip(a) {
+                tail[full(b) - i] += v;
+            }
+        }
+    }
+}
+
+/// The Gram matrices of one chunk, by (group, commands packed).
 #[derive(Debug, Clone)]
 struct Partial<'a> {
-    plan: &'a TilePlan,
-    groups: Vec<Option<Gram>>,
+    /// Tile plans by number of commands packed.
+    plans: &'a [TilePlan],
+    grams: BTreeMap<(usize, Vec<usize>), Gram>,
 }
 
 impl<'a> Partial<'a> {
-    fn new(plan: &'a TilePlan, groups: usize) -> Partial<'a> {
+    fn new(plans: &'a [TilePlan]) -> Partial<'a> {
         Partial {
-            plan,
-            groups: vec![None; groups],
+            plans,
+            grams: BTreeMap::new(),
         }
-    }
-
-    fn group(&mut self, g: usize) -> &mut Gram {
-        let w = self.plan.width();
-        self.groups[g].get_or_insert_with(|| Gram {
-            n: 0,
-            c: vec![0.0; w * w],
-        })
     }
 
     /// Accumulates the samples `rows` of `ds`, a run of one group at a time.
@@ -94,9 +116,9 @@ impl<'a> Partial<'a> {
         rows: Range<usize>,
         group_of: &impl Fn(usize) -> usize,
     ) {
-        let w = self.plan.width();
-        let capacity = (BLOCK_BYTES / (8 * w)).max(8);
-        let mut block = vec![0.0; capacity * w];
+        let plans = self.plans;
+        let widest = plans[ds.n_dofs()].width();
+        let mut block = vec![0.0; (BLOCK_BYTES / (8 * widest)).max(8) * widest];
         let mut start = rows.start;
         while start < rows.end {
             let g = group_of(start);
@@ -104,65 +126,77 @@ impl<'a> Partial<'a> {
             while end < rows.end && group_of(end) == g {
                 end += 1;
             }
+            let commands = varying_commands(ds, &shift[ds.n_features()..], start..end);
+            let plan = &plans[commands.len()];
+            let (w, capacity) = (plan.width(), block.len() / plan.width());
+            let gram = self
+                .grams
+                .entry((g, commands.clone()))
+                .or_insert_with(|| Gram {
+                    n: 0,
+                    c: vec![0.0; w * w],
+                });
             for from in (start..end).step_by(capacity) {
                 let to = (from + capacity).min(end);
-                pack(ds, shift, from..to, &mut block, w);
-                self.flush(g, &block, to - from);
+                pack(ds, shift, from..to, &commands, &mut block, w);
+                gram.n += to - from;
+                plan.add(&mut gram.c, &block, to - from);
             }
             start = end;
         }
     }
 
-    /// Adds the first `filled` rows of `block` to group `g`.
-    fn flush(&mut self, g: usize, block: &[f64], filled: usize) {
-        let plan = self.plan;
-        let gram = self.group(g);
-        gram.n += filled;
-        plan.add(&mut gram.c, block, filled);
-    }
-
-    fn merge(&mut self, other: &Partial) {
-        for (g, gram) in other.groups.iter().enumerate() {
-            if let Some(gram) = gram {
-                let mine = self.group(g);
-                mine.n += gram.n;
-                mine.c.iter_mut().zip(&gram.c).for_each(|(a, b)| *a += b);
+    /// Adds another chunk's Gram matrices.
+    fn merge(&mut self, other: Partial) {
+        for (key, gram) in other.grams {
+            match self.grams.get_mut(&key) {
+                Some(mine) => {
+                    mine.n += gram.n;
+                    mine.c.iter_mut().zip(&gram.c).for_each(|(a, b)| *a += b);
+                }
+                None => {
+                    self.grams.insert(key, gram);
+                }
             }
         }
     }
-
-    /// The moments of q-vectors held in a group's Gram matrix (empty for a group that
-    /// never occurred).
-    fn moments(&self, q: usize, gram: &Option<Gram>) -> Moments {
-        let mut m = Moments::new(q);
-        let Some(gram) = gram else { return m };
-        let w = self.plan.width();
-        m.n = gram.n;
-        for i in 0..q {
-            let row = &gram.c[i * w..(i + 1) * w];
-            m.sum[i] = row[q];
-            m.scatter_row_tail(i).copy_from_slice(&row[i..q]);
-        }
-        m
-    }
 }
 
-/// Writes samples `rows` of `ds` into `block`'s `w`-wide rows as packed rows: z − shift in
-/// the first `q = p + d` columns, then a 1 (the padding after it is left as it is).
-fn pack(ds: &Dataset, shift: &[f64], rows: Range<usize>, block: &mut [f64], w: usize) {
-    let (p, d) = (ds.n_features(), ds.n_dofs());
+/// The commands (ascending) that differ from their shift `su` on some sample of `rows`.
+fn varying_commands(ds: &Dataset, su: &[f64], rows: Range<usize>) -> Vec<usize> {
+    let d = su.len();
+    let mut varies = vec![false; d];
+    for ur in ds.u()[rows.start * d..rows.end * d].chunks_exact(d) {
+        for ((v, &x), &s) in varies.iter_mut().zip(ur).zip(su) {
+            *v |= x != s;
+        }
+    }
+    (0..d).filter(|&k| varies[k]).collect()
+}
+
+/// Writes samples `rows` of `ds` into `block`'s `w`-wide rows as packed rows: x − shift,
+/// then the `commands` of u − shift, then a 1 (the padding after it is left as it is).
+fn pack(
+    ds: &Dataset,
+    shift: &[f64],
+    rows: Range<usize>,
+    commands: &[usize],
+    block: &mut [f64],
+    w: usize,
+) {
+    let (p, d, m) = (ds.n_features(), ds.n_dofs(), commands.len());
     let (sx, su) = shift.split_at(p);
     let x = ds.x()[rows.start * p..rows.end * p].chunks_exact(p);
     let u = ds.u()[rows.start * d..rows.end * d].chunks_exact(d);
     for ((out, xr), ur) in block.chunks_exact_mut(w).zip(x).zip(u) {
-        let (ox, ou) = out[..p + d].split_at_mut(p);
+        let (ox, ou) = out[..p + m].split_at_mut(p);
         for ((o, &v), &s) in ox.iter_mut().zip(xr).zip(sx) {
             *o = v - s;
         }
-        for ((o, &v), &s) in ou.iter_mut().zip(ur).zip(su) {
-            *o = v - s;
+        for (o, &k) in ou.iter_mut().zip(commands) {
+            *o = ur[k] - su[k];
         }
-        out[p + d] = 1.0;
+        out[p + m] = 1.0;
     }
 }
 
@@ -174,8 +208,10 @@ mod tests {
     use crate::rng::Rng;
     use crate::robot::RobotProfile;
 
-    /// Against the one-sample update, on a dataset of several chunks whose groups change
-    /// inside batches and repeat across chunks.
+    /// Against the one-sample update, on a dataset of several chunks, grouped two ways:
+    /// by phase, where each DoF's manoeuvres move only its own command and rests none
+    /// (so most runs pack few commands), and in short runs that cut across phases, change
+    /// inside blocks and repeat across chunks.
     #[test]
     fn grouped_moments_equal_one_sample_updates() {
         let robot = RobotProfile::builtin("fixed-wing-2").unwrap();
@@ -197,32 +233,67 @@ mod tests {
         })
         .unwrap();
         let q = p + 2;
-        let shift: Vec<f64> = ds.x_row(0).iter().chain(ds.u_row(0)).copied().collect();
-        let group_of = |i: usize| (i / 13 + i / 5000) % 4;
-        let fast = grouped_moments(&ds, &shift, 5, group_of);
-        let mut naive = vec![Moments::new(q); 5];
-        for i in 0..n {
-            let dz: Vec<f64> = ds
-                .x_row(i)
-                .iter()
-                .chain(ds.u_row(i))
-                .zip(&shift)
-                .map(|(v, s)| v - s)
-                .collect();
-            naive[group_of(i)].add_shifted(&dz);
-        }
-        assert_eq!(fast[4].n, 0);
-        for (f, m) in fast.iter().zip(&naive) {
-            assert_eq!(f.n, m.n);
-            let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * (1.0 + b.abs());
-            assert!(f.sum.iter().zip(&m.sum).all(|(&a, &b)| close(a, b)));
-            for i in 0..q {
-                for j in i..q {
-                    let (a, b) = (f.scatter[(i, j)], m.scatter[(i, j)]);
-                    assert!(close(a, b), "({i}, {j}): {a} vs {b}");
+        // Shifted by a rest sample, so the rests' commands equal the shift.
+        let rest = (0..n).find(|&i| ds.phases()[i].dof().is_none()).unwrap();
+        assert_eq!(ds.u_row(rest), &[0.0, 0.0]);
+        let shift: Vec<f64> = ds
+            .x_row(rest)
+            .iter()
+            .chain(ds.u_row(rest))
+            .copied()
+            .collect();
+        let by_phase = |i: usize| ds.phases()[i].dof().unwrap_or(2);
+        let short_runs = |i: usize| (i / 13 + i / 5000) % 4;
+        let groupings: [(&(dyn Fn(usize) -> usize + Sync), usize); 2] =
+            [(&by_phase, 3), (&short_runs, 5)];
+        for (group_of, groups) in groupings {
+            let fast = grouped_moments(&ds, &shift, groups, group_of);
+            let mut naive = vec![Moments::new(q); groups];
+            for i in 0..n {
+                let dz: Vec<f64> = ds
+                    .x_row(i)
+                    .iter()
+                    .chain(ds.u_row(i))
+                    .zip(&shift)
+                    .map(|(v, s)| v - s)
+                    .collect();
+                naive[group_of(i)].add_shifted(&dz);
+            }
+            for (f, m) in fast.iter().zip(&naive) {
+                assert_eq!(f.n, m.n);
+                let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * (1.0 + b.abs());
+                assert!(f.sum.iter().zip(&m.sum).all(|(&a, &b)| close(a, b)));
+                for i in 0..q {
+                    for j in i..q {
+                        let (a, b) = (f.scatter[(i, j)], m.scatter[(i, j)]);
+                        assert!(close(a, b), "({i}, {j}): {a} vs {b}");
+                    }
                 }
             }
+            assert_eq!(
+                fast.last().unwrap().n,
+                if groups == 5 { 0 } else { fast[2].n }
+            );
         }
+    }
+
+    /// A command varies in a run when some sample differs from its shift.
+    #[test]
+    fn varying_commands_are_those_off_their_shift() {
+        let ds = crate::method::testdata::mixed(&[[1.0, 0.5], [0.2, -1.0]], 0.1);
+        let n = ds.len();
+        let su = ds.u_row(0).to_vec();
+        let phases = ds.phases();
+        let run = |dof: Option<usize>| {
+            let a = (0..n).find(|&i| phases[i].dof() == dof).unwrap();
+            let b = (a..n).find(|&i| phases[i].dof() != dof).unwrap_or(n);
+            a..b
+        };
+        assert_eq!(su, vec![0.0, 0.0], "the first sample rests");
+        assert!(varying_commands(&ds, &su, run(None)).is_empty());
+        assert_eq!(varying_commands(&ds, &su, run(Some(0))), vec![0]);
+        assert_eq!(varying_commands(&ds, &su, run(Some(1))), vec![1]);
+        assert_eq!(varying_commands(&ds, &[1.0, 0.0], run(None)), vec![0]);
     }
 
     /// The result does not depend on the number of threads, bit for bit.

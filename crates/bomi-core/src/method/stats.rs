@@ -28,11 +28,13 @@ impl<'a> Fitting<'a> {
     /// Summarises `data`, with folds by `scheme` for methods that cross-validate their
     /// parameters.
     pub fn new(data: &'a Dataset, scheme: Option<CvScheme>) -> Result<Fitting<'a>> {
-        let (fold, folds) = match scheme {
-            Some(s) => fold_assignment(data, s)?,
-            None => (vec![0; data.len()], 1),
+        let summary = match scheme {
+            Some(s) => {
+                let (fold, folds) = fold_assignment(data, s)?;
+                Summary::of(data, Some(&fold), folds)
+            }
+            None => Summary::of(data, None, 1),
         };
-        let summary = Summary::of(data, &fold, folds);
         let total = summary.moments(|_, _| true);
         let scaler = scaler_of(&total, &summary.shift, summary.p);
         let all = Blocks::new(&total, &summary.shift, &scaler);
@@ -100,8 +102,8 @@ pub(crate) struct Summary {
 }
 
 impl Summary {
-    /// One pass over `ds`, with `fold[i]` the fold of sample i (all 0 for no folds).
-    pub fn of(ds: &Dataset, fold: &[usize], folds: usize) -> Summary {
+    /// One pass over `ds`, with `fold[i]` the fold of sample i (`None`: one fold).
+    pub fn of(ds: &Dataset, fold: Option<&[usize]>, folds: usize) -> Summary {
         let p = ds.n_features();
         let d = ds.n_dofs();
         let mut shift = Vec::with_capacity(p + d);
@@ -109,7 +111,7 @@ impl Summary {
         shift.extend_from_slice(ds.u_row(0));
         let phases = ds.phases();
         let groups = grouped_moments(ds, &shift, folds * (d + 1), |i| {
-            fold[i] * (d + 1) + phases[i].dof().unwrap_or(d)
+            fold.map_or(0, |f| f[i]) * (d + 1) + phases[i].dof().unwrap_or(d)
         });
         Summary {
             p,

@@ -2,6 +2,7 @@
 //! principal component of the standardised features over that DoF's manoeuvres, then least
 //! squares of all commands on all synergy activations (DESIGN.md §5).
 
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::stats::{regress_on_latents, Blocks, Fitting};
@@ -56,12 +57,14 @@ impl Method for SynergyParams {
     fn fit(&self, data: &Dataset) -> Result<Mapping> {
         let f = Fitting::new(data, None)?;
         let (p, d) = (f.summary.p, f.summary.d);
+        // One eigendecomposition per DoF, in parallel.
+        let synergies: Vec<Synergy> = (0..d)
+            .into_par_iter()
+            .map(|j| self.extract(j, &f.interval(j), data))
+            .collect();
         let mut w = Mat::zeros(d, p);
-        let mut synergies = Vec::with_capacity(d);
-        for j in 0..d {
-            let syn = self.extract(j, &f.interval(j), data);
+        for (j, syn) in synergies.iter().enumerate() {
             w.row_mut(j).copy_from_slice(&syn.coefficients);
-            synergies.push(syn);
         }
         // Least squares of u on the activations s = W x̃ over all samples.
         let coef_std = regress_on_latents(&w, &f.all);

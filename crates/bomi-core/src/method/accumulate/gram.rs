@@ -47,6 +47,12 @@ impl TilePlan {
         TilePlan { width, tiles }
     }
 
+    /// The plan for packed rows of q columns, a column of ones and padding to a multiple
+    /// of 4, every row of C wanted but the ones'.
+    pub(crate) fn for_columns(q: usize) -> TilePlan {
+        TilePlan::new(q, (q + 1).next_multiple_of(4))
+    }
+
     /// Width of a packed row and of C.
     pub(crate) fn width(&self) -> usize {
         self.width
