@@ -3,6 +3,7 @@
 //! descent on the Gram matrix with a duality-gap stop. Alpha is fixed or chosen per DoF by
 //! cross-validation over a log-spaced path with warm starts, as `LassoCV` does.
 
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::stats::{affine_of, scaler_of, sums_of_squares, Blocks, Fitting, Summary};
@@ -90,10 +91,26 @@ impl LassoParams {
     }
 
     /// Fits every DoF at `alphas[j]` from the per-sample moments `g`, warm-starting from
-    /// `coef`.
+    /// `coef`; the DoFs in parallel.
     fn fit_all(&self, g: &PerSample, alphas: &[f64], coef: &mut Mat) -> Vec<Solve> {
-        (0..alphas.len())
-            .map(|j| self.solve(&g.gram, g.q.row(j), g.yy[j], alphas[j], coef.row_mut(j)))
+        let p = coef.cols();
+        coef.as_mut_slice()
+            .par_chunks_mut(p.max(1))
+            .zip(alphas)
+            .enumerate()
+            .map(|(j, (w, &alpha))| self.solve(&g.gram, g.q.row(j), g.yy[j], alpha, w))
+            .collect()
+    }
+
+    /// DoF j's coefficients along its path `alphas`, each solve warm-started from the
+    /// previous one.
+    fn path(&self, g: &PerSample, j: usize, alphas: impl Iterator<Item = f64>) -> Vec<Vec<f64>> {
+        let mut w = vec![0.0; g.gram.cols()];
+        alphas
+            .map(|alpha| {
+                self.solve(&g.gram, g.q.row(j), g.yy[j], alpha, &mut w);
+                w.clone()
+            })
             .collect()
     }
 
@@ -118,19 +135,32 @@ impl LassoParams {
             };
             amax[j] * self.eps.powf(frac)
         };
+        let folds: Vec<_> = (0..summary.folds)
+            .map(|f| {
+                let train = summary.moments(|_, k| k != f);
+                let test = summary.moments(|_, k| k == f);
+                let scaler = scaler_of(&train, &summary.shift, summary.p);
+                let blocks = Blocks::new(&train, &summary.shift, &scaler);
+                let per_sample = PerSample::of(&blocks);
+                (test, scaler, blocks, per_sample)
+            })
+            .collect();
+        // Every (fold, DoF) path in parallel: paths[f · d + j][k] is DoF j's coefficients
+        // at the path's k-th alpha, trained without fold f.
+        let paths: Vec<Vec<Vec<f64>>> = (0..folds.len() * d)
+            .into_par_iter()
+            .map(|t| {
+                let (f, j) = (t / d, t % d);
+                self.path(&folds[f].3, j, (0..self.n_alphas).map(|k| grid(j, k)))
+            })
+            .collect();
         let mut mse = vec![vec![0.0; self.n_alphas]; d];
-        for f in 0..summary.folds {
-            let train = summary.moments(|_, k| k != f);
-            let test = summary.moments(|_, k| k == f);
-            let scaler = scaler_of(&train, &summary.shift, summary.p);
-            let blocks = Blocks::new(&train, &summary.shift, &scaler);
-            let per_sample = PerSample::of(&blocks);
-            let mut coef = Mat::zeros(d, summary.p);
+        for (f, (test, scaler, blocks, _)) in folds.iter().enumerate() {
             for k in 0..self.n_alphas {
-                let alphas: Vec<f64> = (0..d).map(|j| grid(j, k)).collect();
-                self.fit_all(&per_sample, &alphas, &mut coef);
-                let affine = affine_of(&coef, &blocks, &scaler);
-                let sums = sums_of_squares(&affine, &test, &summary.shift);
+                let rows = (0..d).flat_map(|j| paths[f * d + j][k].iter().copied());
+                let coef = Mat::from_vec(d, summary.p, rows.collect());
+                let affine = affine_of(&coef, blocks, scaler);
+                let sums = sums_of_squares(&affine, test, &summary.shift);
                 for (row, (sse, _)) in mse.iter_mut().zip(sums) {
                     row[k] += sse / test.n.max(1) as f64 / summary.folds as f64;
                 }
