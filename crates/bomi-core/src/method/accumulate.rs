@@ -163,15 +163,18 @@ impl<'a> Partial<'a> {
 }
 
 /// The commands (ascending) that differ from their shift `su` on some sample of `rows`.
+/// Compared bit for bit (so −0 differs from +0: a command kept needlessly still gives
+/// exact sums), which vectorises as integer OR.
 fn varying_commands(ds: &Dataset, su: &[f64], rows: Range<usize>) -> Vec<usize> {
     let d = su.len();
-    let mut varies = vec![false; d];
+    let shift: Vec<u64> = su.iter().map(|s| s.to_bits()).collect();
+    let mut differs = vec![0u64; d];
     for ur in ds.u()[rows.start * d..rows.end * d].chunks_exact(d) {
-        for ((v, &x), &s) in varies.iter_mut().zip(ur).zip(su) {
-            *v |= x != s;
+        for ((acc, &x), &s) in differs.iter_mut().zip(ur).zip(&shift) {
+            *acc |= x.to_bits() ^ s;
         }
     }
-    (0..d).filter(|&k| varies[k]).collect()
+    (0..d).filter(|&k| differs[k] != 0).collect()
 }
 
 /// Writes samples `rows` of `ds` into `block`'s `w`-wide rows as packed rows: x − shift,
