@@ -20,33 +20,77 @@ const FAST_MAX_LEN: usize = 17;
 /// The largest integer every smaller one of which is exact in `f64`.
 const MAX_EXACT: u64 = 1 << 53;
 
-/// The fast path: `Some` only where the value is certainly what [`str::parse`] gives.
-pub(crate) fn fast_decimal(s: &[u8]) -> Option<f64> {
-    let (neg, rest) = match s.first()? {
-        b'-' => (true, &s[1..]),
-        b'+' => (false, &s[1..]),
-        _ => (false, s),
+/// The plain-decimal part at the start of a text: `[sign] digits [. digits]`.
+struct Plain {
+    neg: bool,
+    /// The digits as one integer (exact: at most 19 digits, at most 2⁵³).
+    mant: u64,
+    /// How many of the digits follow the point.
+    decimals: usize,
+    /// The bytes taken.
+    len: usize,
+}
+
+/// Reads the plain-decimal part at the start of `s`; `None` if it has no digits, more
+/// than 19, or an integer above 2⁵³ (none of which the fast path can do exactly).
+#[inline(always)]
+fn plain(s: &[u8]) -> Option<Plain> {
+    let (neg, start) = match s.first()? {
+        b'-' => (true, 1),
+        b'+' => (false, 1),
+        _ => (false, 0),
     };
     let mut mant: u64 = 0;
-    let mut i = 0;
-    let int_digits = digits(rest, &mut i, &mut mant);
+    let int_digits = digits(&s[start..], &mut mant);
+    let mut len = start + int_digits;
     let mut decimals = 0;
-    if rest.get(i) == Some(&b'.') {
-        i += 1;
-        decimals = digits(rest, &mut i, &mut mant);
+    if s.get(len) == Some(&b'.') {
+        len += 1;
+        decimals = digits(&s[len..], &mut mant);
+        len += decimals;
     }
-    // Up to 19 digits fit a u64 (the sums above wrap only beyond that).
+    // Up to 19 digits fit a u64 (the sums in `digits` wrap only beyond that).
     let total = int_digits + decimals;
     if total == 0 || total > 19 || mant > MAX_EXACT {
         return None;
     }
-    let mut exp10 = -(decimals as i32);
-    if i < rest.len() {
+    Some(Plain {
+        neg,
+        mant,
+        decimals,
+        len,
+    })
+}
+
+/// `±mant · 10^exp10`, when exact by the fast path (`|exp10| ≤ 22`).
+#[inline]
+fn scaled(p: &Plain, exp10: i32) -> Option<f64> {
+    let pow = *POW10.get(exp10.unsigned_abs() as usize)?;
+    // `mant ≤ 2⁵³` converts exactly through i64, in one instruction (u64 takes several).
+    let m = p.mant as i64 as f64;
+    let v = if exp10 < 0 { m / pow } else { m * pow };
+    Some(if p.neg { -v } else { v })
+}
+
+/// The fast path for a plain decimal at the start of `s` (no exponent), for callers that
+/// find the end of a cell themselves: its value, certainly what [`str::parse`] gives for
+/// those bytes, and how many bytes it takes. What follows is not looked at.
+#[inline]
+pub(crate) fn decimal_prefix(s: &[u8]) -> Option<(f64, usize)> {
+    let p = plain(s)?;
+    Some((scaled(&p, -(p.decimals as i32))?, p.len))
+}
+
+/// The fast path: `Some` only where the value is certainly what [`str::parse`] gives.
+pub(crate) fn fast_decimal(s: &[u8]) -> Option<f64> {
+    let p = plain(s)?;
+    let mut exp10 = -(p.decimals as i32);
+    if p.len < s.len() {
         // An exponent: `e`, an optional sign, one to four digits.
-        if !matches!(rest[i], b'e' | b'E') {
+        if !matches!(s[p.len], b'e' | b'E') {
             return None;
         }
-        let e = &rest[i + 1..];
+        let e = &s[p.len + 1..];
         let (eneg, edigits) = match e.first()? {
             b'-' => (true, &e[1..]),
             b'+' => (false, &e[1..]),
@@ -64,29 +108,24 @@ pub(crate) fn fast_decimal(s: &[u8]) -> Option<f64> {
         }
         exp10 += if eneg { -x } else { x };
     }
-    let p = *POW10.get(exp10.unsigned_abs() as usize)?;
-    let v = if exp10 < 0 {
-        mant as f64 / p
-    } else {
-        mant as f64 * p
-    };
-    Some(if neg { -v } else { v })
+    scaled(&p, exp10)
 }
 
-/// Appends the decimal digits at `s[*i..]` to `mant` (wrapping), advancing `i`; returns
-/// how many there were.
+/// Appends the decimal digits at the start of `s` to `mant` (wrapping); returns how
+/// many there were. (A plain loop: on these short runs it beats reading eight digits at
+/// a time, measured.)
 #[inline]
-fn digits(s: &[u8], i: &mut usize, mant: &mut u64) -> usize {
-    let start = *i;
-    while let Some(&c) = s.get(*i) {
+fn digits(s: &[u8], mant: &mut u64) -> usize {
+    let mut i = 0;
+    while let Some(&c) = s.get(i) {
         let d = c.wrapping_sub(b'0');
         if d > 9 {
             break;
         }
         *mant = mant.wrapping_mul(10).wrapping_add(u64::from(d));
-        *i += 1;
+        i += 1;
     }
-    *i - start
+    i
 }
 
 /// Parses a number exactly as [`str::parse::<f64>`] does (the same values, bit for bit,
@@ -180,6 +219,12 @@ mod tests {
         assert_eq!(fast_decimal(b"-830.793884"), Some(-830.793884));
         assert_eq!(fast_decimal(b"1.5e-7"), Some(1.5e-7));
         assert!(fast_decimal(b"0.0034558419206478603").is_none());
+        assert_eq!(decimal_prefix(b"-1.423770\t2"), Some((-1.42377, 9)));
+        assert_eq!(decimal_prefix(b"0.000000001,"), Some((1e-9, 11)));
+        assert_eq!(decimal_prefix(b"5.e3"), Some((5.0, 2)));
+        assert_eq!(decimal_prefix(b"\"1\""), None);
+        assert_eq!(decimal_prefix(b"-"), None);
+        assert_eq!(decimal_prefix(b"12345678901234567890.5"), None);
     }
 
     proptest! {
@@ -218,6 +263,31 @@ mod tests {
         #[test]
         fn arbitrary_texts_agree_with_std(s in "[-+0-9.eE]{0,12}") {
             agrees(&s)?;
+        }
+
+        /// The prefix parser takes exactly the leading `[sign] digits [. digits]` and
+        /// gives what the standard parser gives for them, whatever follows.
+        #[test]
+        fn prefixes_agree_with_std(
+            number in "[-+]?[0-9]{0,21}(\\.[0-9]{0,21})?",
+            tail in "([\t,;|eEx \"][0-9.]{0,3})?",
+        ) {
+            let text = format!("{number}{tail}");
+            if let Some((v, n)) = decimal_prefix(text.as_bytes()) {
+                prop_assert_eq!(n, number.len(), "`{}`", text);
+                let std = number.parse::<f64>();
+                prop_assert!(std.is_ok(), "`{}`", number);
+                prop_assert_eq!(v.to_bits(), std.unwrap().to_bits(), "`{}`", text);
+            }
+        }
+
+        /// A run of digits is read whole, and nothing after it.
+        #[test]
+        fn digit_runs_read_exactly(run in "[0-9]{0,19}", tail in "[^0-9]?") {
+            let text = format!("{run}{tail}");
+            let mut mant = 0;
+            prop_assert_eq!(digits(text.as_bytes(), &mut mant), run.len());
+            prop_assert_eq!(mant, run.parse::<u64>().unwrap_or(0));
         }
     }
 }

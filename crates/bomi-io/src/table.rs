@@ -34,12 +34,16 @@
 //! back gives bit-identical values. Names that contain the delimiter or a quote, or have
 //! surrounding whitespace, are written in quotes.
 //!
-//! Performance: a file is read whole into memory and parsed in one pass with a
-//! hand-written splitter and [`str::parse::<f64>`], std only, with no allocation per cell
-//! and capacity reserved from the line count. Tables of more than a few MB are parsed
-//! and formatted by several threads (up to 16, by [`std::thread::available_parallelism`]),
-//! each taking a run of lines or rows; the result, and the error reported (the first in
-//! the file), are the same whatever the number of threads. Writing goes through a buffer,
+//! Performance: a file is read whole into memory and parsed in one pass, std only, with
+//! no allocation per cell and capacity reserved from the first row's length. A plain
+//! decimal in a numeric column (`-830.793884`) is parsed where it stands, eight digits
+//! at a time, and its end checked against the delimiter, so that splitting and parsing
+//! are one scan; any other cell goes through the general splitter and
+//! [`str::parse::<f64>`] (the values are the same, bit for bit). Tables of more than a
+//! few MB are parsed and formatted by several threads (up to 16, by
+//! [`std::thread::available_parallelism`]), each taking a run of lines or rows; the
+//! result, and the error reported (the first in the file), are the same whatever the
+//! number of threads. Writing goes through a buffer,
 //! a block of rows at a time; it is not atomic (a failed write leaves a partial file).
 
 use std::borrow::Cow;
@@ -48,7 +52,7 @@ use std::fs::File;
 use std::io::{self, BufWriter, Write as _};
 use std::path::{Path, PathBuf};
 
-use crate::decimal::parse_f64;
+use crate::decimal::{decimal_prefix, parse_f64};
 use bomi_core::dataset::{Dataset, DatasetParts};
 use bomi_core::protocol::{Phase, Sign};
 use bomi_core::CoreError;
@@ -1077,27 +1081,72 @@ fn chunks(text: &str, n: usize) -> Vec<&str> {
     out
 }
 
-/// `f` over the pieces, each in a thread of its own (none for a single piece); results
-/// in the pieces' order.
+/// `f` over the pieces, the first on the calling thread and each other in a thread of
+/// its own; results in the pieces' order.
 fn par_map<T: Send>(pieces: &[&str], f: impl Fn(usize, &str) -> T + Sync) -> Vec<T> {
-    if pieces.len() <= 1 {
-        return pieces.iter().enumerate().map(|(i, p)| f(i, p)).collect();
-    }
+    let Some((&first, rest)) = pieces.split_first() else {
+        return Vec::new();
+    };
     std::thread::scope(|s| {
         let f = &f;
-        let handles: Vec<_> = pieces
+        let handles: Vec<_> = rest
             .iter()
             .enumerate()
-            .map(|(i, &piece)| s.spawn(move || f(i, piece)))
+            .map(|(i, &piece)| s.spawn(move || f(i + 1, piece)))
             .collect();
-        handles
-            .into_iter()
-            .map(|h| {
-                h.join()
-                    .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
-            })
-            .collect()
+        let mut out = Vec::with_capacity(pieces.len());
+        out.push(f(0, first));
+        out.extend(handles.into_iter().map(|h| {
+            h.join()
+                .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
+        }));
+        out
     })
+}
+
+/// The columns of consecutive pieces, in order, as one: the first piece's columns are
+/// extended with the others'. `None` if the times go back from one piece to the next.
+fn merge(parts: Vec<Columns>) -> Option<Columns> {
+    let mut parts = parts.into_iter();
+    let mut all = parts.next()?;
+    let rest: Vec<Columns> = parts.collect();
+    let more = |f: fn(&Columns) -> usize| rest.iter().map(f).sum::<usize>();
+    all.time.reserve_exact(more(|c| c.time.len()));
+    all.x.reserve_exact(more(|c| c.x.len()));
+    all.u.reserve_exact(more(|c| c.u.len()));
+    all.phases.reserve_exact(more(|c| c.phases.len()));
+    all.reps.reserve_exact(more(|c| c.reps.len()));
+    for c in rest {
+        if let (Some(previous), Some(first)) = (all.last, c.first) {
+            if first.0 < previous.0 {
+                return None;
+            }
+        }
+        all.time.extend_from_slice(&c.time);
+        all.x.extend_from_slice(&c.x);
+        all.u.extend_from_slice(&c.u);
+        all.phases.extend_from_slice(&c.phases);
+        all.reps.extend_from_slice(&c.reps);
+        for (a, b) in all.seen.iter_mut().zip(&c.seen) {
+            *a |= b;
+        }
+        all.first = all.first.or(c.first);
+        all.last = c.last.or(all.last);
+    }
+    Some(all)
+}
+
+/// About how many data rows `text` holds, from the length of its first one, with room
+/// to spare (an estimate for capacity only: rows longer than the first need none of it,
+/// and shorter ones only make the columns grow).
+fn rows_estimate(text: &str) -> usize {
+    let mut lines = Lines {
+        rest: text,
+        line: 0,
+    };
+    let row_bytes = lines.next().map_or(1, |(_, row)| row.len() + 1);
+    let rows = text.len() / row_bytes;
+    rows + rows / 8 + 1
 }
 
 /// The cells of a line without quotes, trimmed.
@@ -1147,6 +1196,17 @@ struct Row {
     rep: u32,
 }
 
+/// Puts the value of a numeric cell (time, feature or command) in its place.
+#[inline]
+fn store(role: Role, v: f64, row: &mut Row, c: &mut Columns) {
+    match role {
+        Role::Time => row.time = v,
+        Role::Feature => c.x.push(v),
+        Role::Command => c.u.push(v),
+        Role::Phase | Role::Rep | Role::Skip => {}
+    }
+}
+
 /// What every thread parsing rows needs to know.
 struct RowParser<'h> {
     path: &'h Path,
@@ -1166,14 +1226,29 @@ impl RowParser<'_> {
         c: &mut Columns,
     ) -> Result<(), CellProblem> {
         match self.header.roles[k] {
-            Role::Time => row.time = parse_number(cell)?,
-            Role::Feature => c.x.push(parse_number(cell)?),
-            Role::Command => c.u.push(parse_number(cell)?),
+            role @ (Role::Time | Role::Feature | Role::Command) => {
+                store(role, parse_number(cell)?, row, c);
+            }
             Role::Phase => row.phase = parse_phase(cell, &self.header.dofs)?,
             Role::Rep => row.rep = parse_rep(cell)?,
             Role::Skip => {}
         }
         Ok(())
+    }
+
+    /// The fast path for a numeric cell at the start of `rest` (the line from the cell
+    /// on): a plain decimal that runs exactly up to the next delimiter, or to the end of
+    /// the line for the `last` column. Its value and length; `None` sends the cell to
+    /// the general path ([`RowParser::cell`]), which gives the same value.
+    #[inline]
+    fn plain_number(&self, rest: &[u8], last: bool) -> Option<(f64, usize)> {
+        let (v, n) = decimal_prefix(rest)?;
+        let ends = if last {
+            n == rest.len()
+        } else {
+            rest.get(n) == Some(&self.delimiter)
+        };
+        ends.then_some((v, n))
     }
 
     fn ragged(&self, line: usize, found: usize) -> TableError {
@@ -1204,30 +1279,57 @@ impl RowParser<'_> {
         let located = |e: CellProblem, k: usize, cell: &str| {
             e.at(self.path, line, &self.header.names[k], cell)
         };
-        // Fast path: split at every delimiter. A cell that opens with a quote sends the
-        // whole line, from scratch, to the quote-aware splitter.
+        // Fast path: the cells in order, each up to the next delimiter; a plain decimal
+        // in a numeric column is parsed where it stands, without finding its end first.
+        // A cell that opens with a quote sends the whole line, from scratch, to the
+        // quote-aware splitter.
         let (x0, u0) = (c.x.len(), c.u.len());
-        let mut found = 0;
-        for cell in PlainCells::new(content, self.delimiter) {
+        let b = content.as_bytes();
+        // The start of the next cell; past the end once the line's last cell is taken.
+        let mut pos = 0;
+        for (k, &role) in self.header.roles.iter().enumerate() {
+            if pos > b.len() {
+                return Err(self.ragged(line, k));
+            }
+            if matches!(role, Role::Time | Role::Feature | Role::Command) {
+                if let Some((v, n)) = self.plain_number(&b[pos..], k + 1 == ncols) {
+                    store(role, v, &mut row, c);
+                    pos += n + 1;
+                    continue;
+                }
+            }
+            let end = b[pos..]
+                .iter()
+                .position(|&c| c == self.delimiter)
+                .map_or(b.len(), |n| pos + n);
+            let cell = content[pos..end].trim_ascii();
             if cell.starts_with('"') {
                 c.x.truncate(x0);
                 c.u.truncate(u0);
                 return self.quoted_row(line, content, cells, c);
             }
-            if found < ncols {
-                if let Err(e) = self.cell(found, cell, &mut row, c) {
-                    let count = self.cell_count(content);
-                    return Err(if count == ncols {
-                        located(e, found, cell)
-                    } else {
-                        self.ragged(line, count)
-                    });
-                }
+            if let Err(e) = self.cell(k, cell, &mut row, c) {
+                let count = self.cell_count(content);
+                return Err(if count == ncols {
+                    located(e, k, cell)
+                } else {
+                    self.ragged(line, count)
+                });
             }
-            found += 1;
+            pos = end + 1;
         }
-        if found != ncols {
-            return Err(self.ragged(line, found));
+        if pos <= b.len() {
+            // More cells than columns: a ragged row, unless one of them is quoted.
+            let mut extra = 0;
+            for cell in PlainCells::new(&content[pos..], self.delimiter) {
+                if cell.starts_with('"') {
+                    c.x.truncate(x0);
+                    c.u.truncate(u0);
+                    return self.quoted_row(line, content, cells, c);
+                }
+                extra += 1;
+            }
+            return Err(self.ragged(line, ncols + extra));
         }
         Ok(row)
     }
@@ -1270,15 +1372,10 @@ impl RowParser<'_> {
     }
 
     /// Parses the data rows in `text`, whose first line is line `line_before + 1` of the
-    /// file; `rows_hint` is an upper bound on their number. Returns what was parsed up to
-    /// the first error, and that error.
-    fn rows(
-        &self,
-        text: &str,
-        line_before: usize,
-        rows_hint: usize,
-    ) -> (Columns, Option<TableError>) {
+    /// file. Returns what was parsed up to the first error, and that error.
+    fn rows(&self, text: &str, line_before: usize) -> (Columns, Option<TableError>) {
         let (p, d) = (self.header.features.len(), self.header.dofs.len());
+        let rows_hint = rows_estimate(text);
         let dataset = self.dataset;
         let mut c = Columns {
             time: Vec::with_capacity(rows_hint),
@@ -1381,60 +1478,27 @@ fn parse_table_in(
     let body = lines.rest;
     let n = pieces.unwrap_or_else(|| threads().min(body.len() / MIN_CHUNK));
     let pieces = chunks(body, n.max(1));
-    let newlines = par_map(&pieces, |_, piece| {
-        piece.bytes().filter(|&b| b == b'\n').count()
-    });
-    let mut line_before = Vec::with_capacity(pieces.len());
-    let mut line = lines.line;
-    for n in &newlines {
-        line_before.push(line);
-        line += n;
-    }
-    let mut parsed = par_map(&pieces, |i, piece| {
-        parser.rows(piece, line_before[i], newlines[i] + 1)
-    });
-
-    let cols = if parsed.len() == 1 {
-        match parsed.pop() {
-            Some((_, Some(e))) => return Err(e),
-            Some((c, None)) => c,
-            None => Columns::default(),
+    let cols = if pieces.len() == 1 {
+        match parser.rows(body, lines.line) {
+            (_, Some(e)) => return Err(e),
+            (c, None) => c,
         }
     } else {
-        let total = parsed.iter().map(|(c, _)| c.time.len()).sum::<usize>();
-        let (p, d) = (header.features.len(), header.dofs.len());
-        let dataset = parser.dataset;
-        let mut all = Columns {
-            time: Vec::with_capacity(total),
-            x: Vec::with_capacity(total * p),
-            u: Vec::with_capacity(if dataset { total * d } else { 0 }),
-            phases: Vec::with_capacity(if dataset { total } else { 0 }),
-            reps: Vec::with_capacity(if dataset { total } else { 0 }),
-            seen: vec![false; d],
-            first: None,
-            last: None,
-        };
-        for (c, error) in parsed {
-            if let (Some(previous), Some(first)) = (all.last, c.first) {
-                if first.0 < previous.0 {
-                    return Err(time_order(path, first, previous));
-                }
-            }
-            if let Some(e) = error {
-                return Err(e);
-            }
-            all.time.extend_from_slice(&c.time);
-            all.x.extend_from_slice(&c.x);
-            all.u.extend_from_slice(&c.u);
-            all.phases.extend_from_slice(&c.phases);
-            all.reps.extend_from_slice(&c.reps);
-            for (a, b) in all.seen.iter_mut().zip(&c.seen) {
-                *a |= b;
-            }
-            all.first = all.first.or(c.first);
-            all.last = c.last.or(all.last);
+        // The pieces do not know where in the file they start (counting lines first
+        // would take a pass of its own), so they count from 0; if any fails, the whole
+        // body is parsed again in one piece, which finds the first error and its line.
+        let parsed = par_map(&pieces, |_, piece| parser.rows(piece, 0));
+        let parts = parsed
+            .into_iter()
+            .map(|(c, e)| e.is_none().then_some(c))
+            .collect::<Option<Vec<_>>>();
+        match parts.and_then(merge) {
+            Some(c) => c,
+            None => match parser.rows(body, lines.line) {
+                (_, Some(e)) => return Err(e),
+                (c, None) => c,
+            },
         }
-        all
     };
     if cols.time.is_empty() {
         return Err(TableError::NoRows {
