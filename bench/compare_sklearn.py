@@ -539,6 +539,20 @@ def fit_tables(args, bench, bomi, threads, env, shapes, repeats, tables):
         bomi_fits["ridge/exact"] = bomi_fits["ridge"]
         x, u, dof, sign, rep = ds["x"], ds["u"], ds["dof"], ds["sign"], ds["rep"]
         out_json = os.path.join(args.out, "mapping.json")
+        # The processes first: right after scikit-learn's fits, OpenBLAS's threads keep
+        # spinning in this process and would take the cores from `bomi fit`.
+        processes = {}
+        for name in METHODS:
+            walls, cli_rss, script = [], None, []
+            for _ in range(repeats(n, "cli", name)):
+                w, rss = time_v([bomi, "fit", path, "--method", name, "--out", out_json], env)
+                walls.append(w)
+                cli_rss = max(cli_rss or 0, rss or 0) or None
+            for _ in range(repeats(n, "script", name)):
+                w, _ = time_v([sys.executable, SK_FIT, path, name, out_json, "--threads",
+                               str(threads)], env)
+                script.append(w)
+            processes[name] = (walls, cli_rss, script)
         for name in METHODS:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", ConvergenceWarning)
@@ -546,16 +560,7 @@ def fit_tables(args, bench, bomi, threads, env, shapes, repeats, tables):
                                              repeats(n, "sk", name))
             sk_r2 = r2(u, x, A, b)
             bm = bomi_fits[name]
-            walls, cli_rss = [], None
-            for _ in range(repeats(n, "cli", name)):
-                w, rss = time_v([bomi, "fit", path, "--method", name, "--out", out_json], env)
-                walls.append(w)
-                cli_rss = max(cli_rss or 0, rss or 0) or None
-            script = []
-            for _ in range(repeats(n, "script", name)):
-                w, _ = time_v([sys.executable, SK_FIT, path, name, out_json, "--threads",
-                               str(threads)], env)
-                script.append(w)
+            walls, cli_rss, script = processes[name]
             diff = float(np.max(np.abs(sk_r2 - np.array(bm["r2_per_dof"]))))
             row = {
                 "n": n, "p": p, "d": d, "method": name,
