@@ -300,43 +300,103 @@ fn fold_scores(
     seed: u64,
     clean: bool,
 ) -> Result<(FoldScores, FoldScores)> {
+    let folds = prepare_folds(ds, scheme, noise, seed)?;
+    score_folds(method, &folds, ds.n_dofs(), clean)
+}
+
+/// One fold's data, prepared once and shared by every method scored on it: the clean
+/// training rows, the held-out rows, and their noisy copies when noise is asked for.
+struct FoldData {
+    train: Dataset,
+    test_x: Vec<f64>,
+    test_u: Vec<f64>,
+    /// The held-out features with noise.
+    noisy_test_x: Option<Vec<f64>>,
+    /// The training rows with noise, when the noise goes on the training data too.
+    noisy_train: Option<Dataset>,
+}
+
+/// Splits `ds` into its folds and draws each fold's noise (from `seed` and the fold, so
+/// every method sees the same noisy data).
+fn prepare_folds(
+    ds: &Dataset,
+    scheme: CvScheme,
+    noise: Option<&NoiseSpec>,
+    seed: u64,
+) -> Result<Vec<FoldData>> {
     let (fold, folds) = fold_assignment(ds, scheme)?;
     let (p, d) = (ds.n_features(), ds.n_dofs());
     let root = Rng::new(seed);
-    let mut clean_scores = clean.then(|| Vec::with_capacity(folds));
-    let mut noisy_scores = noise.map(|_| Vec::with_capacity(folds));
-    for f in 0..folds {
-        let train_rows: Vec<usize> = (0..ds.len()).filter(|&i| fold[i] != f).collect();
-        let test_rows: Vec<usize> = (0..ds.len()).filter(|&i| fold[i] == f).collect();
-        let context =
-            |e: CoreError| CoreError::InvalidData(format!("fold {} of {folds}: {e}", f + 1));
-        let train = ds.select_rows(&train_rows).map_err(context)?;
-        let rng = root.fork(f as u64);
-        // The held-out block need not contain every DoF, so it stays plain rows.
-        let mut test_x = Vec::with_capacity(test_rows.len() * p);
-        let mut test_u = Vec::with_capacity(test_rows.len() * d);
-        for &i in &test_rows {
-            test_x.extend_from_slice(ds.x_row(i));
-            test_u.extend_from_slice(ds.u_row(i));
-        }
-        let noisy_training = noise.is_some_and(|s| s.on_training);
-        let clean_fit = if clean || !noisy_training {
-            Some(method.fit(&train).map_err(context)?)
+    (0..folds)
+        .map(|f| {
+            let train_rows: Vec<usize> = (0..ds.len()).filter(|&i| fold[i] != f).collect();
+            let test_rows: Vec<usize> = (0..ds.len()).filter(|&i| fold[i] == f).collect();
+            let train = ds
+                .select_rows(&train_rows)
+                .map_err(fold_context(f, folds))?;
+            let rng = root.fork(f as u64);
+            // The held-out block need not contain every DoF, so it stays plain rows.
+            let mut test_x = Vec::with_capacity(test_rows.len() * p);
+            let mut test_u = Vec::with_capacity(test_rows.len() * d);
+            for &i in &test_rows {
+                test_x.extend_from_slice(ds.x_row(i));
+                test_u.extend_from_slice(ds.u_row(i));
+            }
+            let noisy_train = match noise {
+                Some(spec) if spec.on_training => {
+                    let noisy = spec.apply(&train, &mut rng.fork(1));
+                    Some(train.with_features(noisy)?)
+                }
+                _ => None,
+            };
+            let noisy_test_x = noise.map(|spec| {
+                let mut x = test_x.clone();
+                spec.add_to(&mut x, ds.feature_names(), &mut rng.fork(2));
+                x
+            });
+            Ok(FoldData {
+                train,
+                test_x,
+                test_u,
+                noisy_test_x,
+                noisy_train,
+            })
+        })
+        .collect()
+}
+
+/// The error context of fold `f` of `folds`.
+fn fold_context(f: usize, folds: usize) -> impl Fn(CoreError) -> CoreError {
+    move |e| CoreError::InvalidData(format!("fold {} of {folds}: {e}", f + 1))
+}
+
+/// `method`'s per-fold R² per DoF on prepared folds: clean when `clean` is set, noisy
+/// when the folds carry noise. A fit on clean training data serves both.
+fn score_folds(
+    method: &dyn Method,
+    folds: &[FoldData],
+    d: usize,
+    clean: bool,
+) -> Result<(FoldScores, FoldScores)> {
+    let noisy = folds.first().is_some_and(|f| f.noisy_test_x.is_some());
+    let mut clean_scores = clean.then(|| Vec::with_capacity(folds.len()));
+    let mut noisy_scores = noisy.then(|| Vec::with_capacity(folds.len()));
+    for (f, fd) in folds.iter().enumerate() {
+        let context = fold_context(f, folds.len());
+        let clean_fit = if clean || fd.noisy_train.is_none() {
+            Some(method.fit(&fd.train).map_err(&context)?)
         } else {
             None
         };
         if let (Some(scores), Some(m)) = (clean_scores.as_mut(), &clean_fit) {
-            scores.push(r2_score(&test_u, &m.apply_rows(&test_x), d));
+            scores.push(r2_score(&fd.test_u, &m.apply_rows(&fd.test_x), d));
         }
-        if let (Some(scores), Some(spec)) = (noisy_scores.as_mut(), noise) {
-            let noisy_fit = if noisy_training {
-                let noisy = spec.apply(&train, &mut rng.fork(1));
-                method.fit(&train.with_features(noisy)?).map_err(context)?
-            } else {
-                clean_fit.expect("fitted above")
+        if let (Some(scores), Some(x)) = (noisy_scores.as_mut(), &fd.noisy_test_x) {
+            let noisy_fit = match &fd.noisy_train {
+                Some(train) => method.fit(train).map_err(&context)?,
+                None => clean_fit.expect("fitted above"),
             };
-            spec.add_to(&mut test_x, ds.feature_names(), &mut rng.fork(2));
-            scores.push(r2_score(&test_u, &noisy_fit.apply_rows(&test_x), d));
+            scores.push(r2_score(&fd.test_u, &noisy_fit.apply_rows(x), d));
         }
     }
     Ok((clean_scores, noisy_scores))
@@ -447,38 +507,41 @@ pub fn compare(
     methods: &[MethodSpec],
     config: &EvalConfig,
 ) -> Result<Comparison> {
-    let jobs: Vec<(usize, usize)> = (0..datasets.len())
-        .flat_map(|k| (0..methods.len()).map(move |m| (k, m)))
-        .collect();
-    let cells: Vec<Cell> = jobs
+    // Each dataset's folds and noise are prepared once and shared by its methods (the
+    // noise depends on the dataset and the fold only); a dataset's fold data lives only
+    // while its methods are scored.
+    let cells: Vec<Vec<Cell>> = datasets
         .par_iter()
-        .map(|&(k, m)| {
-            let (name, ds) = &datasets[k];
-            let method = &methods[m];
+        .enumerate()
+        .map(|(k, (name, ds))| {
             let seed = Rng::new(config.seed).fork(k as u64).next_u64();
-            let context = |e: CoreError| {
-                CoreError::InvalidData(format!("dataset `{name}`, method `{}`: {e}", method.name()))
-            };
-            let (clean, noisy) = match &config.noise {
-                Some(n) => {
-                    let (c, n) = cross_validate_clean_and_noisy(method, ds, config.scheme, n, seed)
-                        .map_err(context)?;
-                    (c, Some(n))
-                }
-                None => (
-                    cross_validate(method, ds, config.scheme, None, seed).map_err(context)?,
-                    None,
-                ),
-            };
-            Ok(Cell {
-                dataset: name.clone(),
-                method: method.name().to_string(),
-                dofs: ds.dof_names().to_vec(),
-                clean,
-                noisy,
-            })
+            let in_dataset =
+                |e: CoreError| CoreError::InvalidData(format!("dataset `{name}`: {e}"));
+            let folds = prepare_folds(ds, config.scheme, config.noise.as_ref(), seed)
+                .map_err(in_dataset)?;
+            methods
+                .par_iter()
+                .map(|method| {
+                    let context = |e: CoreError| {
+                        CoreError::InvalidData(format!(
+                            "dataset `{name}`, method `{}`: {e}",
+                            method.name()
+                        ))
+                    };
+                    let (clean, noisy) =
+                        score_folds(method, &folds, ds.n_dofs(), true).map_err(context)?;
+                    Ok(Cell {
+                        dataset: name.clone(),
+                        method: method.name().to_string(),
+                        dofs: ds.dof_names().to_vec(),
+                        clean: summarise(clean.expect("asked for")),
+                        noisy: noisy.map(summarise),
+                    })
+                })
+                .collect::<Result<Vec<Cell>>>()
         })
         .collect::<Result<_>>()?;
+    let cells: Vec<Cell> = cells.into_iter().flatten().collect();
     let summary = methods
         .iter()
         .enumerate()
