@@ -194,6 +194,15 @@ fn bad_input_exits_2_with_a_message() {
         e.contains("broken.tsv") && e.contains("line 6") && e.contains("abc"),
         "{e}"
     );
+    // `evaluate` reads its inputs in parallel but names the first bad one given.
+    let e = bad(&bomi(
+        &["evaluate", "p.tsv", "broken.tsv", "p.tsv", "missing.tsv"],
+        d,
+    ));
+    assert!(
+        e.contains("broken.tsv") && !e.contains("missing.tsv"),
+        "{e}"
+    );
 
     // A mapping applied to a table without its features.
     ok(&bomi(&["fit", "p.tsv", "--out", "m.json"], d));

@@ -3,6 +3,7 @@
 use anyhow::{Context, Result};
 use bomi_core::eval::{compare, CvScheme, EvalConfig, NoiseSpec};
 use bomi_core::method::{MethodOptions, MethodSpec};
+use rayon::prelude::*;
 
 use super::write_file;
 use crate::args::EvaluateArgs;
@@ -31,17 +32,19 @@ pub fn run(args: EvaluateArgs) -> Result<()> {
         .as_deref()
         .map(bomi_core::body::Representation::parse)
         .transpose()?;
-    // Feature tables, or recordings (.mcap) whose features are computed here.
-    let datasets = args
+    // Feature tables, or recordings (.mcap) whose features are computed here; read in
+    // parallel, the first unreadable input in the order given reported.
+    let read: Vec<Result<_>> = args
         .inputs
-        .iter()
+        .par_iter()
         .map(|path| {
             Ok((
                 path.display().to_string(),
                 super::export::dataset_from_input(path, representation)?,
             ))
         })
-        .collect::<Result<Vec<_>>>()?;
+        .collect();
+    let datasets = read.into_iter().collect::<Result<Vec<_>>>()?;
     let comparison = compare(&datasets, &methods, &config)?;
     print!("{}", report::comparison_table(&comparison, args.per_dof));
     if let Some(path) = &args.json {
