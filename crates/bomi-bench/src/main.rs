@@ -235,7 +235,6 @@ fn median(v: &[f64]) -> f64 {
     }
 }
 
-/// Seconds taken by `f`, and its result.
 /// Runs `f` for at least [`WARM_UP_S`]: the first ~0.1 s of back-to-back millisecond fits
 /// on this machine run up to 3× slower than the rest (the second core and the clock are
 /// still waking up), which one untimed call does not cover.
@@ -249,6 +248,7 @@ fn warm_up<T>(mut f: impl FnMut() -> T) {
 /// Seconds of untimed calls before each timed series.
 const WARM_UP_S: f64 = 0.3;
 
+/// Seconds taken by `f`, and its result.
 fn timed<T>(f: impl FnOnce() -> T) -> (f64, T) {
     let t = Instant::now();
     let r = f();

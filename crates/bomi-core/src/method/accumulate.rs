@@ -303,6 +303,11 @@ mod tests {
     #[test]
     fn moments_do_not_depend_on_the_thread_count() {
         let ds = crate::method::testdata::mixed(&[[1.0, 0.5], [0.2, -1.0], [0.3, 0.3]], 0.1);
+        assert!(
+            ds.len() > 2 * MIN_CHUNK,
+            "several chunks: {} samples",
+            ds.len()
+        );
         let shift = vec![0.5; ds.n_features() + ds.n_dofs()];
         let run = |threads: usize| {
             let pool = rayon::ThreadPoolBuilder::new()

@@ -6,7 +6,7 @@
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::stats::{affine_of, scaler_of, sums_of_squares, Blocks, Fitting, Summary};
+use super::stats::{affine_of, sums_of_squares, Blocks, Fitting, Summary};
 use super::Method;
 use crate::dataset::Dataset;
 use crate::eval::CvScheme;
@@ -135,31 +135,24 @@ impl LassoParams {
             };
             amax[j] * self.eps.powf(frac)
         };
-        let folds: Vec<_> = (0..summary.folds)
-            .map(|f| {
-                let train = summary.moments(|_, k| k != f);
-                let test = summary.moments(|_, k| k == f);
-                let scaler = scaler_of(&train, &summary.shift, summary.p);
-                let blocks = Blocks::new(&train, &summary.shift, &scaler);
-                let per_sample = PerSample::of(&blocks);
-                (test, scaler, blocks, per_sample)
-            })
-            .collect();
+        let folds = summary.cv_folds();
+        let per_sample: Vec<PerSample> = folds.iter().map(|f| PerSample::of(&f.blocks)).collect();
         // Every (fold, DoF) path in parallel: paths[f · d + j][k] is DoF j's coefficients
         // at the path's k-th alpha, trained without fold f.
         let paths: Vec<Vec<Vec<f64>>> = (0..folds.len() * d)
             .into_par_iter()
             .map(|t| {
                 let (f, j) = (t / d, t % d);
-                self.path(&folds[f].3, j, (0..self.n_alphas).map(|k| grid(j, k)))
+                self.path(&per_sample[f], j, (0..self.n_alphas).map(|k| grid(j, k)))
             })
             .collect();
         let mut mse = vec![vec![0.0; self.n_alphas]; d];
-        for (f, (test, scaler, blocks, _)) in folds.iter().enumerate() {
+        for (f, fold) in folds.iter().enumerate() {
+            let test = &fold.test;
             for k in 0..self.n_alphas {
                 let rows = (0..d).flat_map(|j| paths[f * d + j][k].iter().copied());
                 let coef = Mat::from_vec(d, summary.p, rows.collect());
-                let affine = affine_of(&coef, blocks, scaler);
+                let affine = affine_of(&coef, &fold.blocks, &fold.scaler);
                 let sums = sums_of_squares(&affine, test, &summary.shift);
                 for (row, (sse, _)) in mse.iter_mut().zip(sums) {
                     row[k] += sse / test.n.max(1) as f64 / summary.folds as f64;

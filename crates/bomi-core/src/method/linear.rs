@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::stats::{affine_of, scaler_of, sums_of_squares, Blocks, Fitting, Summary};
+use super::stats::{affine_of, sums_of_squares, Blocks, CvFold, Fitting};
 use super::Method;
 use crate::dataset::Dataset;
 use crate::eval::{r2_from_sums, CvScheme};
@@ -73,9 +73,10 @@ impl Method for RidgeParams {
         let (alpha, cv_scores) = match self.alpha {
             Some(a) => (a, None),
             None => {
+                let folds = f.summary.cv_folds();
                 let scores: Vec<f64> = RIDGE_ALPHAS
                     .iter()
-                    .map(|&a| cv_score(&f.summary, |b| ridge_coef(b, a)))
+                    .map(|&a| cv_score(&folds, &f.summary.shift, |b| ridge_coef(b, a)))
                     .collect();
                 // Ascending grid and `>=`: ties go to the larger alpha.
                 let best =
@@ -93,22 +94,18 @@ impl Method for RidgeParams {
     }
 }
 
-/// Mean over folds of the uniform-average held-out R² of the map that `fit` makes from
-/// each fold's training blocks, standardised with that fold's own scaler.
-pub(crate) fn cv_score(summary: &Summary, fit: impl Fn(&Blocks) -> Mat) -> f64 {
+/// Mean over `folds` of the uniform-average held-out R² of the map that `fit` makes from
+/// each fold's training blocks (all moments taken around `shift`).
+pub(crate) fn cv_score(folds: &[CvFold], shift: &[f64], fit: impl Fn(&Blocks) -> Mat) -> f64 {
     let mut total = 0.0;
-    for f in 0..summary.folds {
-        let train = summary.moments(|_, k| k != f);
-        let test = summary.moments(|_, k| k == f);
-        let scaler = scaler_of(&train, &summary.shift, summary.p);
-        let blocks = Blocks::new(&train, &summary.shift, &scaler);
-        let affine = affine_of(&fit(&blocks), &blocks, &scaler);
-        let sums = sums_of_squares(&affine, &test, &summary.shift);
+    for fold in folds {
+        let affine = affine_of(&fit(&fold.blocks), &fold.blocks, &fold.scaler);
+        let sums = sums_of_squares(&affine, &fold.test, shift);
         let r2: f64 = sums
             .iter()
             .map(|&(sse, sst)| r2_from_sums(sse, sst))
             .sum::<f64>();
         total += r2 / sums.len() as f64;
     }
-    total / summary.folds as f64
+    total / folds.len() as f64
 }

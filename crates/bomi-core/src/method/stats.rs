@@ -135,6 +135,32 @@ impl Summary {
         }
         m
     }
+
+    /// Every fold's held-out moments and standardised training blocks, each fold
+    /// standardised with its own training scaler (as a pipeline refitted per fold is).
+    pub fn cv_folds(&self) -> Vec<CvFold> {
+        (0..self.folds)
+            .map(|f| {
+                let train = self.moments(|_, k| k != f);
+                let scaler = scaler_of(&train, &self.shift, self.p);
+                CvFold {
+                    test: self.moments(|_, k| k == f),
+                    blocks: Blocks::new(&train, &self.shift, &scaler),
+                    scaler,
+                }
+            })
+            .collect()
+    }
+}
+
+/// One cross-validation fold, summarised: what its parameters are chosen from.
+pub(crate) struct CvFold {
+    /// The moments of the held-out samples.
+    pub test: Moments,
+    /// The scaler of the training samples.
+    pub scaler: Scaler,
+    /// The training samples' blocks, standardised with `scaler`.
+    pub blocks: Blocks,
 }
 
 /// Second moments of a group of samples in standardised feature units: x̃ = (x − μ)/σ.
