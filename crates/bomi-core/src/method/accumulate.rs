@@ -2,8 +2,9 @@
 //! `z = [x, u]`, shifted by a reference sample, grouped by (phase group, fold).
 //!
 //! * Consecutive samples of one group (phases and repetitions are contiguous intervals)
-//!   form a run. A run is packed, shifted, a block of rows at a time into L1, and each
-//!   block is added to a Gram matrix by the register-tiled kernel of [`gram`].
+//!   form a run. A run is packed, shifted, a block of rows at a time into L1 (summing each
+//!   column on the way), and each block is added to a Gram matrix by the register-tiled
+//!   kernel of [`gram`].
 //! * Only the commands that vary in a run are packed: the others equal their shift on
 //!   every sample of the run, so their sums and products are exactly zero. During DoF j's
 //!   manoeuvres only u_j moves and at rest none does, which removes most of the command
@@ -46,13 +47,20 @@ pub(crate) fn grouped_moments(
     let plans: Vec<TilePlan> = (0..=d).map(|m| TilePlan::for_columns(p + m)).collect();
     let chunk = MIN_CHUNK.max(n.div_ceil(MAX_CHUNKS));
     let starts: Vec<usize> = (0..n).step_by(chunk).collect();
+    let widest = plans[d].width();
+    let block_len = (BLOCK_BYTES / (8 * widest)).max(8) * widest;
     let partials: Vec<Partial> = starts
         .par_iter()
-        .map(|&start| {
-            let mut part = Partial::new(&plans);
-            part.add_rows(ds, shift, start..(start + chunk).min(n), &group_of);
-            part
-        })
+        // The packing block is scratch, one per worker: it never carries values between
+        // chunks into a result (packing overwrites every column the kernel keeps).
+        .map_init(
+            || vec![0.0; block_len],
+            |block, &start| {
+                let mut part = Partial::new(&plans);
+                part.add_rows(ds, shift, start..(start + chunk).min(n), &group_of, block);
+                part
+            },
+        )
         .collect();
     let mut total = Partial::new(&plans);
     for part in partials {
@@ -65,16 +73,27 @@ pub(crate) fn grouped_moments(
     moments
 }
 
-/// The Gram matrix of packed rows (`width × width`, row-major), and how many rows it holds.
+/// The Gram matrix of packed rows (`width × width`, row-major), their column sums, and
+/// how many rows it holds.
 #[derive(Debug, Clone, PartialEq)]
 struct Gram {
     n: usize,
+    sum: Vec<f64>,
     c: Vec<f64>,
 }
 
 impl Gram {
+    /// The empty Gram matrix of `cols` packed columns, `width` wide.
+    fn new(cols: usize, width: usize) -> Gram {
+        Gram {
+            n: 0,
+            sum: vec![0.0; cols],
+            c: vec![0.0; width * width],
+        }
+    }
+
     /// Adds these sums to `m`: packed column k < p is feature k, column p + i is command
-    /// `commands[i]` (ascending), column p + commands.len() is the column of ones.
+    /// `commands[i]` (ascending).
     fn spread_into(&self, m: &mut Moments, p: usize, commands: &[usize], width: usize) {
         let cols = p + commands.len();
         let full = |k: usize| if k < p { k } else { p + commands[k - p] };
@@ -82,7 +101,7 @@ impl Gram {
         for a in 0..cols {
             let row = &self.c[a * width..(a + 1) * width];
             let i = full(a);
-            m.sum[i] += row[cols];
+            m.sum[i] += self.sum[a];
             let tail = m.scatter_row_tail(i);
             // The map is increasing, so the upper triangle stays the upper triangle.
             for (b, &v) in row.iter().enumerate().take(cols).skip(a) {
@@ -115,10 +134,9 @@ impl<'a> Partial<'a> {
         shift: &[f64],
         rows: Range<usize>,
         group_of: &impl Fn(usize) -> usize,
+        block: &mut [f64],
     ) {
         let plans = self.plans;
-        let widest = plans[ds.n_dofs()].width();
-        let mut block = vec![0.0; (BLOCK_BYTES / (8 * widest)).max(8) * widest];
         let mut start = rows.start;
         while start < rows.end {
             let g = group_of(start);
@@ -132,15 +150,12 @@ impl<'a> Partial<'a> {
             let gram = self
                 .grams
                 .entry((g, commands.clone()))
-                .or_insert_with(|| Gram {
-                    n: 0,
-                    c: vec![0.0; w * w],
-                });
+                .or_insert_with(|| Gram::new(ds.n_features() + commands.len(), w));
             for from in (start..end).step_by(capacity) {
                 let to = (from + capacity).min(end);
-                pack(ds, shift, from..to, &commands, &mut block, w);
+                pack(ds, shift, from..to, &commands, block, w, &mut gram.sum);
                 gram.n += to - from;
-                plan.add(&mut gram.c, &block, to - from);
+                plan.add(&mut gram.c, block, to - from);
             }
             start = end;
         }
@@ -152,6 +167,10 @@ impl<'a> Partial<'a> {
             match self.grams.get_mut(&key) {
                 Some(mine) => {
                     mine.n += gram.n;
+                    mine.sum
+                        .iter_mut()
+                        .zip(&gram.sum)
+                        .for_each(|(a, b)| *a += b);
                     mine.c.iter_mut().zip(&gram.c).for_each(|(a, b)| *a += b);
                 }
                 None => {
@@ -164,21 +183,36 @@ impl<'a> Partial<'a> {
 
 /// The commands (ascending) that differ from their shift `su` on some sample of `rows`.
 /// Compared bit for bit (so −0 differs from +0: a command kept needlessly still gives
-/// exact sums), which vectorises as integer OR.
+/// exact sums), as integer OR over whole groups of rows so that it vectorises.
 fn varying_commands(ds: &Dataset, su: &[f64], rows: Range<usize>) -> Vec<usize> {
+    /// Rows compared per step: the accumulator spans them, so no lane waits on itself.
+    const ROWS: usize = 4;
     let d = su.len();
-    let shift: Vec<u64> = su.iter().map(|s| s.to_bits()).collect();
-    let mut differs = vec![0u64; d];
-    for ur in ds.u()[rows.start * d..rows.end * d].chunks_exact(d) {
-        for ((acc, &x), &s) in differs.iter_mut().zip(ur).zip(&shift) {
+    let shift: Vec<u64> = su
+        .iter()
+        .cycle()
+        .take(ROWS * d)
+        .map(|s| s.to_bits())
+        .collect();
+    let mut differs = vec![0u64; ROWS * d];
+    let mut steps = ds.u()[rows.start * d..rows.end * d].chunks_exact(ROWS * d);
+    for step in &mut steps {
+        for ((acc, &x), &s) in differs.iter_mut().zip(step).zip(&shift) {
             *acc |= x.to_bits() ^ s;
         }
     }
-    (0..d).filter(|&k| differs[k] != 0).collect()
+    // The remainder is whole rows, so it lines up with the start of `shift`.
+    for ((acc, &x), &s) in differs.iter_mut().zip(steps.remainder()).zip(&shift) {
+        *acc |= x.to_bits() ^ s;
+    }
+    (0..d)
+        .filter(|&k| differs.iter().skip(k).step_by(d).any(|&v| v != 0))
+        .collect()
 }
 
 /// Writes samples `rows` of `ds` into `block`'s `w`-wide rows as packed rows: x − shift,
-/// then the `commands` of u − shift, then a 1 (the padding after it is left as it is).
+/// then the `commands` of u − shift (the padding after them is left as it is), and adds
+/// each packed column to `sum`.
 fn pack(
     ds: &Dataset,
     shift: &[f64],
@@ -186,6 +220,7 @@ fn pack(
     commands: &[usize],
     block: &mut [f64],
     w: usize,
+    sum: &mut [f64],
 ) {
     let (p, d, m) = (ds.n_features(), ds.n_dofs(), commands.len());
     let (sx, su) = shift.split_at(p);
@@ -193,13 +228,15 @@ fn pack(
     let u = ds.u()[rows.start * d..rows.end * d].chunks_exact(d);
     for ((out, xr), ur) in block.chunks_exact_mut(w).zip(x).zip(u) {
         let (ox, ou) = out[..p + m].split_at_mut(p);
-        for ((o, &v), &s) in ox.iter_mut().zip(xr).zip(sx) {
+        let (tx, tu) = sum.split_at_mut(p);
+        for (((o, t), &v), &s) in ox.iter_mut().zip(tx).zip(xr).zip(sx) {
             *o = v - s;
+            *t += *o;
         }
-        for (o, &k) in ou.iter_mut().zip(commands) {
+        for ((o, t), &k) in ou.iter_mut().zip(tu).zip(commands) {
             *o = ur[k] - su[k];
+            *t += *o;
         }
-        out[p + m] = 1.0;
     }
 }
 
@@ -297,6 +334,23 @@ mod tests {
         assert_eq!(varying_commands(&ds, &su, run(Some(0))), vec![0]);
         assert_eq!(varying_commands(&ds, &su, run(Some(1))), vec![1]);
         assert_eq!(varying_commands(&ds, &[1.0, 0.0], run(None)), vec![0]);
+        // A command off its shift only on the last sample, after a whole number of steps
+        // of four rows and in the remainder after them.
+        // (A DoF 0 sample leads, as a dataset needs every DoF's manoeuvres.)
+        let moving = |j: usize| run(Some(j)).find(|&i| ds.u_row(i)[j] != 0.0).unwrap();
+        for len in [5, 8] {
+            let (a, b) = (moving(0), moving(1));
+            let mut rows = vec![a];
+            rows.extend((a..b).filter(|&i| phases[i].dof().is_none()).take(len - 1));
+            rows.push(b);
+            let last_moves = ds.select_rows(&rows).unwrap();
+            assert_eq!(
+                varying_commands(&last_moves, &su, 1..len + 1),
+                vec![1],
+                "{len} rows"
+            );
+            assert!(varying_commands(&last_moves, &su, 1..len).is_empty());
+        }
     }
 
     /// The result does not depend on the number of threads, bit for bit.

@@ -1,9 +1,8 @@
 //! The kernel of the statistics pass: `C += Bᵀ B` for a block B of packed rows, on the
 //! upper triangle of C only, in register tiles.
 //!
-//! * A packed row is `[z − shift, 1, 0…]`, `width` values, a multiple of 4: the column of
-//!   ones makes row i's entry in that column the sum of z_i, so sums come out of the same
-//!   tiles as the scatter.
+//! * A packed row is `[z − shift, 0…]`, `width` values, padded to a multiple of 4 (the
+//!   sums are taken while packing, so no column of ones widens the rows).
 //! * C is `width × width`, row-major. Tiles are 4 rows of C by 8 columns (4 by 4 where
 //!   only 4 columns are left), starting on or right of the diagonal's 4-block: each tile
 //!   keeps its 4 × 8 sums in eight AVX registers for the whole block, so a row costs two
@@ -29,10 +28,10 @@ pub(crate) struct TilePlan {
 
 impl TilePlan {
     /// The plan for C's rows `0..rows` within a `width`-wide C (`width` a multiple of 4,
-    /// `rows < width`).
+    /// `rows ≤ width`).
     pub(crate) fn new(rows: usize, width: usize) -> TilePlan {
         assert!(
-            width.is_multiple_of(4) && rows < width,
+            width.is_multiple_of(4) && rows <= width,
             "gram tiles: {rows} rows, {width} wide"
         );
         let mut tiles = Vec::new();
@@ -47,10 +46,10 @@ impl TilePlan {
         TilePlan { width, tiles }
     }
 
-    /// The plan for packed rows of q columns, a column of ones and padding to a multiple
-    /// of 4, every row of C wanted but the ones'.
+    /// The plan for packed rows of q columns padded to a multiple of 4, every row of C
+    /// wanted.
     pub(crate) fn for_columns(q: usize) -> TilePlan {
-        TilePlan::new(q, (q + 1).next_multiple_of(4))
+        TilePlan::new(q, q.next_multiple_of(4))
     }
 
     /// Width of a packed row and of C.
@@ -177,6 +176,8 @@ mod tests {
         for (rows, width) in [
             (1, 4),
             (3, 4),
+            (4, 4),
+            (16, 16),
             (4, 8),
             (21, 24),
             (22, 24),
@@ -213,7 +214,7 @@ mod tests {
     #[test]
     fn sums_equal_the_plain_product() {
         let mut rng = Rng::new(4);
-        for (rows_c, width) in [(5, 8), (21, 24), (33, 36)] {
+        for (rows_c, width) in [(5, 8), (16, 16), (21, 24), (33, 36)] {
             let rows = 37;
             let block: Vec<f64> = (0..rows * width).map(|_| rng.normal()).collect();
             let start: Vec<f64> = (0..width * width).map(|_| rng.normal()).collect();
