@@ -11,7 +11,10 @@ bench/out/, and times
   * the evaluation grid: N datasets x every method x leave-one-repetition-out x clean and
     noisy, in scikit-learn, in bomi's library (`bomi-bench grid`, the same precomputed
     noise) and through `bomi evaluate` (bomi's own seeded noise);
-  * the memory bandwidth of the machine, against which the fit at 1M x 27 is judged;
+  * the memory bandwidth of the machine, against which the fit at 1M x 27 is judged, and
+    its peak rate of multiply-adds, which with the bandwidth gives each fit's floor: the
+    least time the one pass over the samples can take on this machine (so the largest
+    ratio against scikit-learn any implementation of that design could reach here);
 
 then prints medians and ratios (scikit-learn / bomi) and checks that the R² agree to
 1e-6. See bench/README.md for the design and docs/performance.md for a full run.
@@ -179,6 +182,23 @@ def make_dataset(seed, n, p, d):
         "xi": xi, "x": xi / X_SCALE, "noisy_i": noisy_i, "x_noisy": noisy_i / X_SCALE,
         "ui": ui, "u": u, "dof": dof, "sign": sign, "rep": rep,
     }
+
+
+def pass_multiply_adds(ds):
+    """Multiply-adds the one pass over the samples cannot do without: the products of
+    each sample's moving columns, p(p+1)/2 at rest and (p+1)(p+2)/2 during a manoeuvre
+    (the features and the one command that moves). Sums are additions, not counted."""
+    p = ds["p"]
+    moving = int(np.count_nonzero(ds["dof"] >= 0))
+    rest = ds["n"] - moving
+    return rest * p * (p + 1) // 2 + moving * (p + 1) * (p + 2) // 2
+
+
+def floor_s(row, peak, bw):
+    """The fit's floor on this machine: its multiply-adds at the measured peak rate, or one
+    read of X and u at the measured bandwidth, whichever is longer (perfect overlap)."""
+    return max(row["pass_multiply_adds"] / (peak["all_threads_gfma_s"] * 1e9),
+               row["pass_bytes"] / (bw["all_threads_gb_s"] * 1e9))
 
 
 def digest(*arrays):
@@ -577,6 +597,7 @@ def fit_tables(args, bench, bomi, threads, env, shapes, repeats, tables):
                 "sklearn_r2": float(sk_r2.mean()), "bomi_r2": bm["r2"],
                 "r2_max_abs_diff": diff, "sklearn_info": info,
                 "bomi_alpha": bm["params"].get("alpha"), "table_bytes": size,
+                "pass_multiply_adds": pass_multiply_adds(ds), "pass_bytes": n * (p + d) * 8,
             }
             check = CHECK_METHODS.get(name)
             if check:
@@ -699,7 +720,7 @@ def eval_grid(args, bench, bomi, threads, env, n_grid, tables):
     }
 
 
-def report(fit_rows, grid, bw, sizes, threads):
+def report(fit_rows, grid, bw, peak, sizes, threads):
     print("\n" + "=" * 120)
     print(f"fit: median seconds per fit; ratio = scikit-learn / bomi; {threads} thread(s) per side")
     print(f"{'n':>8} {'p':>3} {'d':>2} {'method':16s} {'sklearn ms':>10} {'bomi ms':>10} "
@@ -736,16 +757,27 @@ def report(fit_rows, grid, bw, sizes, threads):
               f" (bomi's noise {chk['bomi_evaluate_noisy_mean']:.4f})"
               f"{'' if chk['match'] else '  MISMATCH'}")
 
+    at20 = [r for r in fit_rows if r["n"] == 20_000]
+    print(f"\nfits at 20k against their floor ({peak['all_threads_gfma_s']:.1f} GFMA/s, "
+          f"{bw['all_threads_gb_s']:.1f} GB/s): ceiling = scikit-learn / floor, the largest "
+          "ratio the one-pass design could reach here")
+    for r in at20:
+        fl = floor_s(r, peak, bw)
+        print(f"  p={r['p']:2d} d={r['d']} {r['method']:16s} floor {fl * 1e3:6.3f} ms  bomi "
+              f"{r['bomi_lib_s'] / fl:4.1f}x the floor  ratio {r['sklearn_s'] / r['bomi_lib_s']:5.0f}x"
+              f"  ceiling {r['sklearn_s'] / fl:5.0f}x")
+
     nmax = max(sizes)
     big = [r for r in fit_rows if r["n"] == nmax and r["p"] == 27 and r["d"] == 6]
     pass_s = big[0]["x_bytes"] / (bw["all_threads_gb_s"] * 1e9)
+    print(f"  floor of the fit at n={nmax}, p=27, d=6: {floor_s(big[0], peak, bw) * 1e3:.2f} ms = "
+          f"{floor_s(big[0], peak, bw) / pass_s:.2f} passes over X (its multiply-adds at the peak)")
     print(f"\nfit at n={nmax}, p=27, d=6 against one pass over X ({big[0]['x_bytes'] / 1e6:.0f} MB "
           f"at {bw['all_threads_gb_s']:.1f} GB/s = {pass_s * 1e3:.2f} ms); memory in copies of X:")
     for r in big:
         print(f"  {r['method']:16s} {r['bomi_lib_s'] * 1e3:9.2f} ms = {r['bomi_lib_s'] / pass_s:5.1f} "
               f"passes; fit's extra peak {r['bomi_fit_extra_peak_x_copies'] or 0:.3f}; "
               f"`bomi fit` peak RSS {(r['bomi_cli_peak_rss_bytes'] or 0) / r['x_bytes']:.2f}")
-    at20 = [r for r in fit_rows if r["n"] == 20_000]
     return {
         "fit_20k_ratio_min": min(r["sklearn_s"] / r["bomi_lib_s"] for r in at20),
         "fit_20k_ratio_median": med([r["sklearn_s"] / r["bomi_lib_s"] for r in at20]),
@@ -758,7 +790,11 @@ def report(fit_rows, grid, bw, sizes, threads):
         "grid_ratio_library": sk_s / grid["bomi_grid_s"],
         "grid_ratio_compare": sk_s / grid["bomi_compare_s"],
         "grid_ratio_evaluate_cli": sk_s / grid["bomi_evaluate_cli_s"],
+        "fit_20k_at_50x": sum(r["sklearn_s"] / r["bomi_lib_s"] >= 50 for r in at20),
+        "fit_20k_pairs": len(at20),
+        "fit_20k_ceiling_below_50x": sum(r["sklearn_s"] / floor_s(r, peak, bw) < 50 for r in at20),
         "fit_largest_p27_passes": {r["method"]: r["bomi_lib_s"] / pass_s for r in big},
+        "fit_largest_p27_floor_passes": floor_s(big[0], peak, bw) / pass_s,
         "fit_largest_p27_extra_x_copies": {r["method"]: r["bomi_fit_extra_peak_x_copies"]
                                            for r in big},
         "all_r2_match": all(r["r2_match"] for r in fit_rows)
@@ -783,7 +819,12 @@ def markdown(path):
           f"load average (1, 5, 15 min) at the start {load(m.get('loadavg_start'))}, at the end "
           f"{load(m.get('loadavg_end'))}.\n")
     print(f"Memory bandwidth: {bw['one_thread_gb_s']:.1f} GB/s on one thread, "
-          f"{bw['all_threads_gb_s']:.1f} GB/s on {bw['threads']}.\n")
+          f"{bw['all_threads_gb_s']:.1f} GB/s on {bw['threads']}.")
+    peak = r.get("peak")
+    if peak:
+        print(f"Peak multiply-adds: {peak['one_thread_gfma_s']:.1f} GFMA/s on one thread, "
+              f"{peak['all_threads_gfma_s']:.1f} GFMA/s on {peak['threads']}.")
+    print()
     print("| n | p | d | method | scikit-learn ms | bomi ms | ratio | ratio of minima | "
           "`bomi fit` ms | ratio | script ms | script / `bomi fit` | R² scikit-learn | R² bomi | "
           "\\|ΔR²\\| | check \\|ΔR²\\| |")
@@ -798,6 +839,16 @@ def markdown(path):
                  if (sc := f.get("sklearn_script_s")) else "| | ")
               + f"{f['sklearn_r2']:.7f} | {f['bomi_r2']:.7f} | {f['r2_max_abs_diff']:.1e} | "
               f"{'' if chk is None else f'{chk:.1e}'} |")
+    if peak:
+        print("\n| n | p | d | method | floor ms | bomi / floor | ratio | ceiling |")
+        print("|---:|---:|---:|---|---:|---:|---:|---:|")
+        for f in r["fits"]:
+            if f["n"] != 20_000:
+                continue
+            fl = floor_s(f, peak, bw)
+            print(f"| {f['n']} | {f['p']} | {f['d']} | {f['method']} | {fl * 1e3:.3f} | "
+                  f"{f['bomi_lib_s'] / fl:.1f} | {f['sklearn_s'] / f['bomi_lib_s']:.0f}× | "
+                  f"{f['sklearn_s'] / fl:.0f}× |")
     print("\n| grid, " + f"{g['datasets']} datasets | seconds | scikit-learn / bomi |")
     print("|---|---:|---:|")
     print(f"| scikit-learn ({g['sklearn_mode']}) | {g['sklearn_s']:.2f} | |")
@@ -881,6 +932,9 @@ def main(args):
         print(f"memory bandwidth (sum over {bw['bytes'] / 2**20:.0f} MiB, best of 5): "
               f"{bw['one_thread_gb_s']:.1f} GB/s on 1 thread, "
               f"{bw['all_threads_gb_s']:.1f} GB/s on {bw['threads']}")
+        peak = bench_json(bench, threads, "fma")
+        print(f"peak multiply-adds (registers only, best of 5): {peak['one_thread_gfma_s']:.1f} "
+              f"GFMA/s on 1 thread, {peak['all_threads_gfma_s']:.1f} on {peak['threads']}")
         fit_rows = fit_tables(args, bench, bomi, threads, env, shapes, repeats, tables)
         grid = eval_grid(args, bench, bomi, threads, env, n_grid, tables)
         # Other work on a shared machine lowers the bandwidth too: measure it again at the
@@ -892,17 +946,23 @@ def main(args):
         print(f"memory bandwidth at the end: {bw_end['one_thread_gb_s']:.1f} GB/s on 1 thread, "
               f"{bw_end['all_threads_gb_s']:.1f} GB/s on {bw_end['threads']}; best of both: "
               f"{bw['one_thread_gb_s']:.1f} / {bw['all_threads_gb_s']:.1f} GB/s")
+        peak_end = bench_json(bench, threads, "fma")
+        peak = {"start": peak, "end": peak_end, "threads": peak["threads"],
+                **{k: max(peak[k], peak_end[k]) for k in ("one_thread_gfma_s",
+                                                          "all_threads_gfma_s")}}
 
     machine["loadavg_end"] = os.getloadavg() if hasattr(os, "getloadavg") else None
     print(f"load average (1, 5, 15 min) at the start {machine['loadavg_start']}, "
           f"at the end {machine['loadavg_end']}: other work on the machine slows both sides")
-    goals = report(fit_rows, grid, bw, sizes, threads)
+    goals = report(fit_rows, grid, bw, peak, sizes, threads)
     print(f"\ngoals: fit at 20k >= 50x: min {goals['fit_20k_ratio_min']:.0f}x, median "
           f"{goals['fit_20k_ratio_median']:.0f}x (library; CLI min {goals['fit_20k_ratio_cli_min']:.1f}x);"
+          f" {goals['fit_20k_at_50x']} of {goals['fit_20k_pairs']} pairs at 50x or more, "
+          f"{goals['fit_20k_ceiling_below_50x']} whose floor rules 50x out;"
           f" grid >= 20x: {goals['grid_ratio_library']:.0f}x (library), "
           f"{goals['grid_ratio_evaluate_cli']:.0f}x (bomi evaluate); R² all match: "
           f"{goals['all_r2_match']}")
-    result = {"machine": machine, "bandwidth": bw, "quick": quick, "fits": fit_rows,
+    result = {"machine": machine, "bandwidth": bw, "peak": peak, "quick": quick, "fits": fit_rows,
               "grid": grid, "goals": goals, "wall_s": time.perf_counter() - started,
               "command": " ".join([os.path.basename(sys.executable)] + sys.argv)}
     out = args.json or os.path.join(args.out, "results-quick.json" if quick else "results.json")

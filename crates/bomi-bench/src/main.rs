@@ -16,9 +16,13 @@
 //!   `bench/compare_pandas.py`; median and every time.
 //! * `bomi-bench bandwidth` — memory read bandwidth: a sum over a large `f64` array, best
 //!   of several passes, on one thread and on all of the pool's threads.
+//! * `bomi-bench fma` — the cores' peak rate of double-precision multiply-adds (see
+//!   [`peak`]), on one thread and on all of the pool's threads.
 //!
 //! Times are wall-clock seconds from [`std::time::Instant`]; `--threads` sets the size of
 //! rayon's pool (fits themselves run on one thread).
+
+mod peak;
 
 use std::fs;
 use std::hint::black_box;
@@ -113,6 +117,15 @@ enum Command {
         #[arg(long, default_value_t = 5)]
         repeats: usize,
     },
+    /// Peak rate of multiply-adds: independent chains in registers, no memory traffic.
+    Fma {
+        /// Multiply-adds per thread and run, millions.
+        #[arg(long, default_value_t = 2000)]
+        millions: usize,
+        /// Runs; the best one counts.
+        #[arg(long, default_value_t = 5)]
+        repeats: usize,
+    },
 }
 
 fn main() -> Result<()> {
@@ -159,6 +172,7 @@ fn main() -> Result<()> {
             repeats,
         } => read_cmd(format, &file, repeats.max(1))?,
         Command::Bandwidth { mib, repeats } => bandwidth(mib.max(1), repeats.max(1)),
+        Command::Fma { millions, repeats } => fma(millions.max(1), repeats.max(1)),
     };
     println!("{}", serde_json::to_string_pretty(&out)?);
     Ok(())
@@ -558,5 +572,33 @@ fn bandwidth(mib: usize, repeats: usize) -> Value {
         "threads": threads,
         "all_threads_s": all,
         "all_threads_gb_s": bytes / all / 1e9,
+    })
+}
+
+fn fma(millions: usize, repeats: usize) -> Value {
+    let iterations = millions * 1_000_000 / peak::PER_ITERATION;
+    let per_thread = (iterations * peak::PER_ITERATION) as f64;
+    let best = |f: &dyn Fn() -> f64| {
+        (0..repeats)
+            .map(|_| timed(|| black_box(f())).0)
+            .fold(f64::INFINITY, f64::min)
+    };
+    let fused = peak::multiply_adds(1).1;
+    let one = best(&|| peak::multiply_adds(iterations).0);
+    let threads = rayon::current_num_threads();
+    let all = best(&|| {
+        (0..threads)
+            .into_par_iter()
+            .map(|_| peak::multiply_adds(iterations).0)
+            .sum()
+    });
+    json!({
+        "fused": fused,
+        "multiply_adds_per_thread": per_thread,
+        "one_thread_s": one,
+        "one_thread_gfma_s": per_thread / one / 1e9,
+        "threads": threads,
+        "all_threads_s": all,
+        "all_threads_gfma_s": per_thread * threads as f64 / all / 1e9,
     })
 }

@@ -2,9 +2,9 @@
 //! `z = [x, u]`, shifted by a reference sample, grouped by (phase group, fold).
 //!
 //! * Consecutive samples of one group (phases and repetitions are contiguous intervals)
-//!   form a run. A run is packed, shifted, a block of rows at a time into L1 (summing each
-//!   column on the way), and each block is added to a Gram matrix by the register-tiled
-//!   kernel of [`gram`].
+//!   form a run. A run is packed, shifted, a block of rows at a time into L1, and each
+//!   block is added to a Gram matrix and its column sums by the register-tiled kernel of
+//!   [`gram`].
 //! * Only the commands that vary in a run are packed: the others equal their shift on
 //!   every sample of the run, so their sums and products are exactly zero. During DoF j's
 //!   manoeuvres only u_j moves and at rest none does, which removes most of the command
@@ -83,11 +83,11 @@ struct Gram {
 }
 
 impl Gram {
-    /// The empty Gram matrix of `cols` packed columns, `width` wide.
-    fn new(cols: usize, width: usize) -> Gram {
+    /// The empty Gram matrix of packed rows `width` wide.
+    fn new(width: usize) -> Gram {
         Gram {
             n: 0,
-            sum: vec![0.0; cols],
+            sum: vec![0.0; width],
             c: vec![0.0; width * width],
         }
     }
@@ -150,12 +150,12 @@ impl<'a> Partial<'a> {
             let gram = self
                 .grams
                 .entry((g, commands.clone()))
-                .or_insert_with(|| Gram::new(ds.n_features() + commands.len(), w));
+                .or_insert_with(|| Gram::new(w));
             for from in (start..end).step_by(capacity) {
                 let to = (from + capacity).min(end);
-                pack(ds, shift, from..to, &commands, block, w, &mut gram.sum);
+                pack(ds, shift, from..to, &commands, block, w);
                 gram.n += to - from;
-                plan.add(&mut gram.c, block, to - from);
+                plan.add(&mut gram.c, &mut gram.sum, block, to - from);
             }
             start = end;
         }
@@ -211,8 +211,7 @@ fn varying_commands(ds: &Dataset, su: &[f64], rows: Range<usize>) -> Vec<usize> 
 }
 
 /// Writes samples `rows` of `ds` into `block`'s `w`-wide rows as packed rows: x − shift,
-/// then the `commands` of u − shift (the padding after them is left as it is), and adds
-/// each packed column to `sum`.
+/// then the `commands` of u − shift (the padding after them is left as it is).
 fn pack(
     ds: &Dataset,
     shift: &[f64],
@@ -220,7 +219,6 @@ fn pack(
     commands: &[usize],
     block: &mut [f64],
     w: usize,
-    sum: &mut [f64],
 ) {
     let (p, d, m) = (ds.n_features(), ds.n_dofs(), commands.len());
     let (sx, su) = shift.split_at(p);
@@ -228,14 +226,11 @@ fn pack(
     let u = ds.u()[rows.start * d..rows.end * d].chunks_exact(d);
     for ((out, xr), ur) in block.chunks_exact_mut(w).zip(x).zip(u) {
         let (ox, ou) = out[..p + m].split_at_mut(p);
-        let (tx, tu) = sum.split_at_mut(p);
-        for (((o, t), &v), &s) in ox.iter_mut().zip(tx).zip(xr).zip(sx) {
+        for ((o, &v), &s) in ox.iter_mut().zip(xr).zip(sx) {
             *o = v - s;
-            *t += *o;
         }
-        for ((o, t), &k) in ou.iter_mut().zip(tu).zip(commands) {
+        for (o, &k) in ou.iter_mut().zip(commands) {
             *o = ur[k] - su[k];
-            *t += *o;
         }
     }
 }

@@ -1,8 +1,9 @@
-//! The kernel of the statistics pass: `C += Bᵀ B` for a block B of packed rows, on the
-//! upper triangle of C only, in register tiles.
+//! The kernel of the statistics pass: `C += Bᵀ B` and the column sums of B, for a block B
+//! of packed rows, on the upper triangle of C only, in register tiles.
 //!
-//! * A packed row is `[z − shift, 0…]`, `width` values, padded to a multiple of 4 (the
-//!   sums are taken while packing, so no column of ones widens the rows).
+//! * A packed row is `[z − shift, 0…]`, `width` values, padded to a multiple of 4.
+//! * The tiles of C's first rows span every column, so they also add up the rows they
+//!   load (additions run beside the multiply-adds, and no column of ones widens the rows).
 //! * C is `width × width`, row-major. Tiles are 4 rows of C by 8 columns (4 by 4 where
 //!   only 4 columns are left), starting on or right of the diagonal's 4-block: each tile
 //!   keeps its 4 × 8 sums in eight AVX registers for the whole block, so a row costs two
@@ -57,11 +58,12 @@ impl TilePlan {
         self.width
     }
 
-    /// Adds `Bᵀ B` to C's tiles, B being the first `rows` packed rows of `block`.
-    pub(crate) fn add(&self, c: &mut [f64], block: &[f64], rows: usize) {
+    /// Adds `Bᵀ B` to C's tiles and B's column sums to `sums` (`width` long), B being the
+    /// first `rows` packed rows of `block`.
+    pub(crate) fn add(&self, c: &mut [f64], sums: &mut [f64], block: &[f64], rows: usize) {
         let w = self.width;
         assert!(
-            c.len() == w * w && block.len() >= rows * w,
+            c.len() == w * w && sums.len() == w && block.len() >= rows * w,
             "gram block shape"
         );
         #[cfg(target_arch = "x86_64")]
@@ -69,15 +71,18 @@ impl TilePlan {
         {
             // SAFETY: the processor has AVX2 and FMA (checked just above); every tile lies
             // inside C and every row inside `block` (the plan's invariant and the assert).
-            unsafe { self.add_fma(c, block, rows) };
+            unsafe { self.add_fma(c, sums, block, rows) };
             return;
         }
-        self.add_portable(c, block, rows);
+        self.add_portable(c, sums, block, rows);
     }
 
     /// The same sums without SIMD intrinsics (separate multiply and add).
-    fn add_portable(&self, c: &mut [f64], block: &[f64], rows: usize) {
+    fn add_portable(&self, c: &mut [f64], sums: &mut [f64], block: &[f64], rows: usize) {
         let w = self.width;
+        for z in block[..rows * w].chunks_exact(w) {
+            sums.iter_mut().zip(z).for_each(|(s, v)| *s += v);
+        }
         for t in &self.tiles {
             let cols = if t.wide { 8 } else { 4 };
             let mut acc = [[0.0f64; 8]; 4];
@@ -103,39 +108,46 @@ impl TilePlan {
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
-    unsafe fn add_fma(&self, c: &mut [f64], block: &[f64], rows: usize) {
+    unsafe fn add_fma(&self, c: &mut [f64], sums: &mut [f64], block: &[f64], rows: usize) {
         for t in &self.tiles {
-            // SAFETY: as in `add`; the tile's 4 rows and 4 or 8 columns are inside C.
+            // SAFETY: as in `add`; the tile's 4 rows and 4 or 8 columns are inside C, and
+            // its columns inside `sums`.
             unsafe {
-                if t.wide {
-                    tile_fma::<2>(c, block, rows, self.width, t);
-                } else {
-                    tile_fma::<1>(c, block, rows, self.width, t);
+                match (t.wide, t.row == 0) {
+                    (true, true) => tile_fma::<2, true>(c, sums, block, rows, self.width, t),
+                    (true, false) => tile_fma::<2, false>(c, sums, block, rows, self.width, t),
+                    (false, true) => tile_fma::<1, true>(c, sums, block, rows, self.width, t),
+                    (false, false) => tile_fma::<1, false>(c, sums, block, rows, self.width, t),
                 }
             }
         }
     }
 }
 
-/// One 4 × 4·V tile over `rows` packed rows, with the sums in registers.
+/// One 4 × 4·V tile over `rows` packed rows, with the sums in registers; with `SUMS`, it
+/// also adds the rows' 4·V columns into `sums`.
 ///
 /// # Safety
 /// AVX2 and FMA must be available; `t.row + 3 < width`, `t.col + 4·V ≤ width`,
-/// `c.len() == width²` and `block.len() ≥ rows · width`.
+/// `c.len() == width²`, `sums.len() == width` and `block.len() ≥ rows · width`.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 #[inline]
-unsafe fn tile_fma<const V: usize>(
+unsafe fn tile_fma<const V: usize, const SUMS: bool>(
     c: &mut [f64],
+    sums: &mut [f64],
     block: &[f64],
     rows: usize,
     width: usize,
     t: &Tile,
 ) {
     use std::arch::x86_64::*;
-    // SAFETY: every pointer below stays inside `c` or `block` by the caller's contract.
+    // SAFETY: every pointer below stays inside `c`, `sums` or `block` by the caller's
+    // contract.
     unsafe {
         let out = c.as_mut_ptr().add(t.row * width + t.col);
+        let total = sums.as_mut_ptr().add(t.col);
+        let mut col_sums = [_mm256_setzero_pd(); V];
         let mut acc = [[_mm256_setzero_pd(); V]; 4];
         for (a, acc_row) in acc.iter_mut().enumerate() {
             for (v, reg) in acc_row.iter_mut().enumerate() {
@@ -148,6 +160,11 @@ unsafe fn tile_fma<const V: usize>(
             for (v, reg) in b.iter_mut().enumerate() {
                 *reg = _mm256_loadu_pd(z.add(t.col + 4 * v));
             }
+            if SUMS {
+                for (s, &bv) in col_sums.iter_mut().zip(&b) {
+                    *s = _mm256_add_pd(*s, bv);
+                }
+            }
             for (a, acc_row) in acc.iter_mut().enumerate() {
                 let s = _mm256_broadcast_sd(&*z.add(t.row + a));
                 for (reg, &bv) in acc_row.iter_mut().zip(&b) {
@@ -159,6 +176,12 @@ unsafe fn tile_fma<const V: usize>(
         for (a, acc_row) in acc.iter().enumerate() {
             for (v, reg) in acc_row.iter().enumerate() {
                 _mm256_storeu_pd(out.add(a * width + 4 * v), *reg);
+            }
+        }
+        if SUMS {
+            for (v, s) in col_sums.iter().enumerate() {
+                let at = total.add(4 * v);
+                _mm256_storeu_pd(at, _mm256_add_pd(_mm256_loadu_pd(at), *s));
             }
         }
     }
@@ -219,10 +242,17 @@ mod tests {
             let block: Vec<f64> = (0..rows * width).map(|_| rng.normal()).collect();
             let start: Vec<f64> = (0..width * width).map(|_| rng.normal()).collect();
             let plan = TilePlan::new(rows_c, width);
-            let mut fast = start.clone();
-            plan.add(&mut fast, &block, rows);
-            let mut portable = start.clone();
-            plan.add_portable(&mut portable, &block, rows);
+            let sums0: Vec<f64> = (0..width).map(|_| rng.normal()).collect();
+            let (mut fast, mut fast_sums) = (start.clone(), sums0.clone());
+            plan.add(&mut fast, &mut fast_sums, &block, rows);
+            let (mut portable, mut portable_sums) = (start.clone(), sums0.clone());
+            plan.add_portable(&mut portable, &mut portable_sums, &block, rows);
+            for j in 0..width {
+                let want = sums0[j] + (0..rows).map(|r| block[r * width + j]).sum::<f64>();
+                for got in [fast_sums[j], portable_sums[j]] {
+                    assert!((got - want).abs() < 1e-12 * (1.0 + want.abs()), "sum {j}");
+                }
+            }
             for i in 0..rows_c {
                 for j in i..width {
                     let want = start[i * width + j]
