@@ -15,8 +15,7 @@ pub const PER_ITERATION: usize = CHAINS * 4;
 /// separate multiplies and adds elsewhere; the second element says which.
 pub fn multiply_adds(iterations: usize) -> (f64, bool) {
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-    {
+    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
         // SAFETY: the processor has AVX2 and FMA (checked just above).
         return (unsafe { fused(iterations) }, true);
     }
@@ -25,7 +24,10 @@ pub fn multiply_adds(iterations: usize) -> (f64, bool) {
 
 /// The chains as plain arrays: `acc = acc · m + a` lane by lane.
 fn portable(iterations: usize) -> f64 {
-    let (m, a) = (std::hint::black_box(0.999_999_9), std::hint::black_box(1e-9));
+    let (m, a) = (
+        std::hint::black_box(0.999_999_9),
+        std::hint::black_box(1e-9),
+    );
     let mut acc = [[1.0f64; 4]; CHAINS];
     for _ in 0..iterations {
         for chain in &mut acc {

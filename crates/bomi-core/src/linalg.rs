@@ -7,6 +7,10 @@
 //! sample), which keeps the subtraction of the mean accurate. Everything else — scaler,
 //! per-interval PCA, regressions, cross-validation folds — is then O(p²) to O(p³).
 
+mod top;
+
+pub use top::{top_eigen, TopEigen};
+
 /// A dense row-major matrix of `f64`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Mat {

@@ -18,7 +18,7 @@ use serde::{Deserialize, Serialize};
 use super::stats::{regress_on_latents, Fitting};
 use super::Method;
 use crate::dataset::Dataset;
-use crate::linalg::{dot, solve_psd_min_norm, sym_eigen, Mat};
+use crate::linalg::{dot, solve_psd_min_norm, top_eigen, Mat};
 use crate::mapping::Mapping;
 use crate::Result;
 
@@ -88,10 +88,7 @@ impl Method for RankedParams {
             }
             let sub = iv.xx.select(&kept, &kept);
             let dir: Vec<f64> = match self.compression {
-                Compression::Pca => {
-                    let e = sym_eigen(&sub);
-                    (0..kept.len()).map(|r| e.vectors[(r, 0)]).collect()
-                }
+                Compression::Pca => top_eigen(&sub).vector,
                 Compression::Cca => {
                     let rhs = iv.xu.select(&kept, &[j]);
                     let w = solve_psd_min_norm(&sub, &rhs);

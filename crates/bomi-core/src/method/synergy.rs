@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 use super::stats::{regress_on_latents, Blocks, Fitting};
 use super::Method;
 use crate::dataset::Dataset;
-use crate::linalg::{dot, sym_eigen, Mat};
+use crate::linalg::{dot, top_eigen, Mat};
 use crate::mapping::{Mapping, Synergy};
 use crate::Result;
 
@@ -77,14 +77,15 @@ impl SynergyParams {
     /// DoF j's synergy from the standardised blocks of its manoeuvre samples.
     fn extract(&self, j: usize, interval: &Blocks, data: &Dataset) -> Synergy {
         let p = interval.xx.rows();
-        let eig = sym_eigen(&interval.xx);
-        let total_var: f64 = eig.values.iter().map(|v| v.max(0.0)).sum();
+        let top = top_eigen(&interval.xx);
+        // The total variance is the trace (the sum of the eigenvalues).
+        let total_var: f64 = (0..p).map(|i| interval.xx[(i, i)]).sum();
         let explained = if total_var > 0.0 {
-            eig.values[0].max(0.0) / total_var
+            top.value.max(0.0) / total_var
         } else {
             0.0
         };
-        let mut coef: Vec<f64> = (0..p).map(|i| eig.vectors[(i, 0)]).collect();
+        let mut coef = top.vector;
         if let Some(k) = self.k {
             let max = coef.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
             coef.iter_mut()
