@@ -20,7 +20,8 @@
 //!   [`peak`]), on one thread and on all of the pool's threads.
 //!
 //! Times are wall-clock seconds from [`std::time::Instant`]; `--threads` sets the size of
-//! rayon's pool (fits themselves run on one thread).
+//! rayon's pool, which the fits (over chunks of samples, DoFs and folds), the grid and
+//! `compare` use.
 
 mod peak;
 
