@@ -36,9 +36,8 @@
 //!
 //! Performance: a file is read whole into memory and parsed in one pass, std only, with
 //! no allocation per cell and capacity reserved from the first row's length. A plain
-//! decimal in a numeric column (`-830.793884`) is parsed where it stands, eight digits
-//! at a time, and its end checked against the delimiter, so that splitting and parsing
-//! are one scan; any other cell goes through the general splitter and
+//! decimal in a numeric column (`-830.793884`) is parsed where it stands and its end
+//! checked against the delimiter, so that splitting and parsing are one scan; any other cell goes through the general splitter and
 //! [`str::parse::<f64>`] (the values are the same, bit for bit). Tables of more than a
 //! few MB are parsed and formatted by several threads (up to 16, by
 //! [`std::thread::available_parallelism`]), each taking a run of lines or rows; the

@@ -62,15 +62,11 @@ fn power_iterations(a: &[f64], n: usize) -> Option<(f64, Vec<f64>)> {
     if n == 0 || !(frobenius2 > 0.0 && frobenius2.is_finite()) {
         return None;
     }
-    let column_norm2 = |j: usize| (0..n).map(|i| a[i * n + j] * a[i * n + j]).sum::<f64>();
-    let start = (0..n).fold(0, |b, j| {
-        if column_norm2(j) > column_norm2(b) {
-            j
-        } else {
-            b
-        }
-    });
-    let norm = column_norm2(start).sqrt();
+    let norms2: Vec<f64> = (0..n)
+        .map(|j| (0..n).map(|i| a[i * n + j] * a[i * n + j]).sum())
+        .collect();
+    let start = (0..n).fold(0, |b, j| if norms2[j] > norms2[b] { j } else { b });
+    let norm = norms2[start].sqrt();
     let mut v: Vec<f64> = (0..n).map(|i| a[i * n + start] / norm).collect();
     let mut av = vec![0.0; n];
     for _ in 0..MAX_ITERATIONS {

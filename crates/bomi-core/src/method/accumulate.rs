@@ -92,6 +92,15 @@ impl Gram {
         }
     }
 
+    /// Adds another Gram matrix of the same packing.
+    fn add(&mut self, other: &Gram) {
+        self.n += other.n;
+        let pairs = self.sum.iter_mut().zip(&other.sum);
+        pairs
+            .chain(self.c.iter_mut().zip(&other.c))
+            .for_each(|(a, b)| *a += b);
+    }
+
     /// Adds these sums to `m`: packed column k < p is feature k, column p + i is command
     /// `commands[i]` (ascending).
     fn spread_into(&self, m: &mut Moments, p: usize, commands: &[usize], width: usize) {
@@ -165,14 +174,7 @@ impl<'a> Partial<'a> {
     fn merge(&mut self, other: Partial) {
         for (key, gram) in other.grams {
             match self.grams.get_mut(&key) {
-                Some(mine) => {
-                    mine.n += gram.n;
-                    mine.sum
-                        .iter_mut()
-                        .zip(&gram.sum)
-                        .for_each(|(a, b)| *a += b);
-                    mine.c.iter_mut().zip(&gram.c).for_each(|(a, b)| *a += b);
-                }
+                Some(mine) => mine.add(&gram),
                 None => {
                     self.grams.insert(key, gram);
                 }

@@ -57,7 +57,7 @@ impl Method for SynergyParams {
     fn fit(&self, data: &Dataset) -> Result<Mapping> {
         let f = Fitting::new(data, None)?;
         let (p, d) = (f.summary.p, f.summary.d);
-        // One eigendecomposition per DoF, in parallel.
+        // One leading eigenpair per DoF, in parallel.
         let synergies: Vec<Synergy> = (0..d)
             .into_par_iter()
             .map(|j| self.extract(j, &f.interval(j), data))
