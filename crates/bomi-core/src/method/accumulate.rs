@@ -28,11 +28,19 @@ use gram::TilePlan;
 /// Bytes of one block of packed rows (a part of L1, beside the tile's row of C).
 const BLOCK_BYTES: usize = 16 * 1024;
 
-/// Fewest samples in a chunk of the parallel pass.
-const MIN_CHUNK: usize = 1024;
+/// Fewest samples in a chunk of the parallel pass: a chunk costs its own Gram matrices,
+/// zeroed and merged, which below this outweighs the balance it buys.
+const MIN_CHUNK: usize = 4096;
 
 /// Most chunks the pass is cut into (bounds the partial accumulators alive at once).
 const MAX_CHUNKS: usize = 32;
+
+/// The number of chunks of the pass over n samples: a power of two (so chunks split
+/// evenly over 2, 4, 8… threads) of at least [`MIN_CHUNK`] samples each where n allows.
+fn chunk_count(n: usize) -> usize {
+    let fit = (n / MIN_CHUNK).clamp(1, MAX_CHUNKS);
+    1 << fit.ilog2()
+}
 
 /// Grouped moments of `ds`'s samples, shifted by `shift`: `group_of(i)` is sample i's
 /// group in `0..groups`. Returns one [`Moments`] per group.
@@ -45,7 +53,7 @@ pub(crate) fn grouped_moments(
     let (p, d, n) = (ds.n_features(), ds.n_dofs(), ds.len());
     // The tile plans of packed rows with p features and m = 0..=d commands.
     let plans: Vec<TilePlan> = (0..=d).map(|m| TilePlan::for_columns(p + m)).collect();
-    let chunk = MIN_CHUNK.max(n.div_ceil(MAX_CHUNKS));
+    let chunk = n.div_ceil(chunk_count(n)).max(1);
     let starts: Vec<usize> = (0..n).step_by(chunk).collect();
     let widest = plans[d].width();
     let block_len = (BLOCK_BYTES / (8 * widest)).max(8) * widest;
@@ -222,17 +230,79 @@ fn pack(
     block: &mut [f64],
     w: usize,
 ) {
-    let (p, d, m) = (ds.n_features(), ds.n_dofs(), commands.len());
+    let (p, d) = (ds.n_features(), ds.n_dofs());
     let (sx, su) = shift.split_at(p);
-    let x = ds.x()[rows.start * p..rows.end * p].chunks_exact(p);
+    let x = &ds.x()[rows.start * p..rows.end * p];
+    let n = rows.len();
+    assert!(
+        block.len() >= n * w && w >= p + commands.len(),
+        "packing block shape"
+    );
+    pack_features(x, sx, &mut block[..n * w], w);
     let u = ds.u()[rows.start * d..rows.end * d].chunks_exact(d);
-    for ((out, xr), ur) in block.chunks_exact_mut(w).zip(x).zip(u) {
-        let (ox, ou) = out[..p + m].split_at_mut(p);
-        for ((o, &v), &s) in ox.iter_mut().zip(xr).zip(sx) {
+    for (out, ur) in block.chunks_exact_mut(w).zip(u) {
+        for (o, &k) in out[p..].iter_mut().zip(commands) {
+            *o = ur[k] - su[k];
+        }
+    }
+}
+
+/// Writes the rows of `x` (each `sx.len()` long) minus `sx` into the first columns of
+/// `block`'s `w`-wide rows; the columns after them up to the next multiple of 4 may be
+/// overwritten with zeros.
+fn pack_features(x: &[f64], sx: &[f64], block: &mut [f64], w: usize) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") && w >= sx.len().next_multiple_of(4) {
+        // SAFETY: the processor has AVX2 (checked just above) and each block row holds
+        // the feature columns rounded up to a multiple of 4 (checked beside it).
+        unsafe { pack_features_avx2(x, sx, block, w) };
+        return;
+    }
+    pack_features_portable(x, sx, block, w);
+}
+
+/// [`pack_features`] one value at a time.
+fn pack_features_portable(x: &[f64], sx: &[f64], block: &mut [f64], w: usize) {
+    let p = sx.len();
+    for (out, xr) in block.chunks_exact_mut(w).zip(x.chunks_exact(p)) {
+        for ((o, &v), &s) in out.iter_mut().zip(xr).zip(sx) {
             *o = v - s;
         }
-        for (o, &k) in ou.iter_mut().zip(commands) {
-            *o = ur[k] - su[k];
+    }
+}
+
+/// [`pack_features`] four columns at a time; a row's last partial group of four is read
+/// with a mask, so no load leaves the row.
+///
+/// # Safety
+/// AVX2 must be available and `w ≥ p` rounded up to a multiple of 4.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn pack_features_avx2(x: &[f64], sx: &[f64], block: &mut [f64], w: usize) {
+    use std::arch::x86_64::*;
+    let p = sx.len();
+    let (whole, tail) = (p - p % 4, p % 4);
+    let rows = (x.len() / p).min(block.len() / w);
+    // Lanes below `tail` set (the sign bit selects a lane).
+    let lanes: [i64; 4] = std::array::from_fn(|l| if l < tail { -1 } else { 0 });
+    // SAFETY: every load is inside row r of `x` or inside `sx` (the tail's under the
+    // mask), every store inside row r of `block`, which is at least round4(p) wide.
+    unsafe {
+        let mask = _mm256_loadu_si256(lanes.as_ptr().cast());
+        let shift_tail = _mm256_maskload_pd(sx.as_ptr().add(whole), mask);
+        for r in 0..rows {
+            let (src, dst) = (x.as_ptr().add(r * p), block.as_mut_ptr().add(r * w));
+            for c in (0..whole).step_by(4) {
+                let v = _mm256_sub_pd(
+                    _mm256_loadu_pd(src.add(c)),
+                    _mm256_loadu_pd(sx.as_ptr().add(c)),
+                );
+                _mm256_storeu_pd(dst.add(c), v);
+            }
+            if tail > 0 {
+                let v = _mm256_maskload_pd(src.add(whole), mask);
+                _mm256_storeu_pd(dst.add(whole), _mm256_sub_pd(v, shift_tail));
+            }
         }
     }
 }
@@ -245,21 +315,15 @@ mod tests {
     use crate::rng::Rng;
     use crate::robot::RobotProfile;
 
-    /// Against the one-sample update, on a dataset of several chunks, grouped two ways:
-    /// by phase, where each DoF's manoeuvres move only its own command and rests none
-    /// (so most runs pack few commands), and in short runs that cut across phases, change
-    /// inside blocks and repeat across chunks.
-    #[test]
-    fn grouped_moments_equal_one_sample_updates() {
+    /// About `samples` samples of the fixed-wing protocol with p noisy features.
+    fn fixed_wing(samples: f64, p: usize) -> Dataset {
         let robot = RobotProfile::builtin("fixed-wing-2").unwrap();
         let protocol = Protocol::new(&robot, ProtocolParams::default()).unwrap();
-        let s = protocol.sampled(30_000.0 / protocol.duration()).unwrap();
+        let s = protocol.sampled(samples / protocol.duration()).unwrap();
         let n = s.time.len();
-        assert!(n > 2 * MIN_CHUNK);
-        let p = 7;
         let mut rng = Rng::new(9);
         let x: Vec<f64> = (0..n * p).map(|_| 3.0 + rng.normal()).collect();
-        let ds = Dataset::new(DatasetParts {
+        Dataset::new(DatasetParts {
             feature_names: (0..p).map(|i| format!("f{i}.x")).collect(),
             dof_names: robot.dof_names(),
             time: s.time,
@@ -268,7 +332,19 @@ mod tests {
             phases: s.phases,
             reps: s.reps,
         })
-        .unwrap();
+        .unwrap()
+    }
+
+    /// Against the one-sample update, on a dataset of several chunks, grouped two ways:
+    /// by phase, where each DoF's manoeuvres move only its own command and rests none
+    /// (so most runs pack few commands), and in short runs that cut across phases, change
+    /// inside blocks and repeat across chunks.
+    #[test]
+    fn grouped_moments_equal_one_sample_updates() {
+        let p = 7;
+        let ds = fixed_wing(30_000.0, p);
+        let n = ds.len();
+        assert!(chunk_count(n) >= 4, "several chunks: {n} samples");
         let q = p + 2;
         // Shifted by a rest sample, so the rests' commands equal the shift.
         let rest = (0..n).find(|&i| ds.phases()[i].dof().is_none()).unwrap();
@@ -314,6 +390,54 @@ mod tests {
         }
     }
 
+    /// Both packing paths write x − shift into each row's first p columns, for every
+    /// remainder of p modulo 4, and leave the columns from round4(p) on alone.
+    #[test]
+    fn packed_features_are_shifted_rows() {
+        let mut rng = Rng::new(3);
+        for p in 1..=9usize {
+            let w = p.next_multiple_of(4) + 4;
+            let rows = 5;
+            let x: Vec<f64> = (0..rows * p).map(|_| rng.normal()).collect();
+            let sx: Vec<f64> = (0..p).map(|_| rng.normal()).collect();
+            let mut fast = vec![7.0; rows * w];
+            pack_features(&x, &sx, &mut fast, w);
+            let mut portable = vec![7.0; rows * w];
+            pack_features_portable(&x, &sx, &mut portable, w);
+            for r in 0..rows {
+                for c in 0..p {
+                    let want = x[r * p + c] - sx[c];
+                    assert_eq!(fast[r * w + c], want, "p {p}, ({r}, {c})");
+                    assert_eq!(portable[r * w + c], want, "p {p}, ({r}, {c})");
+                }
+                for c in p.next_multiple_of(4)..w {
+                    assert_eq!(fast[r * w + c], 7.0, "p {p}, ({r}, {c})");
+                }
+            }
+        }
+    }
+
+    /// Chunk counts are powers of two, of at least `MIN_CHUNK` samples where there are
+    /// that many, and at most `MAX_CHUNKS`.
+    #[test]
+    fn chunk_counts_are_powers_of_two_of_whole_chunks() {
+        for (n, want) in [
+            (0, 1),
+            (1000, 1),
+            (8191, 1),
+            (8192, 2),
+            (20_000, 4),
+            (1 << 30, 32),
+        ] {
+            assert_eq!(chunk_count(n), want, "{n} samples");
+        }
+        for n in (0..300_000).step_by(997) {
+            let c = chunk_count(n);
+            assert!(c.is_power_of_two() && c <= MAX_CHUNKS, "{n}: {c}");
+            assert!(c == 1 || n / c >= MIN_CHUNK, "{n}: {c}");
+        }
+    }
+
     /// A command varies in a run when some sample differs from its shift.
     #[test]
     fn varying_commands_are_those_off_their_shift() {
@@ -353,9 +477,9 @@ mod tests {
     /// The result does not depend on the number of threads, bit for bit.
     #[test]
     fn moments_do_not_depend_on_the_thread_count() {
-        let ds = crate::method::testdata::mixed(&[[1.0, 0.5], [0.2, -1.0], [0.3, 0.3]], 0.1);
+        let ds = fixed_wing(20_000.0, 3);
         assert!(
-            ds.len() > 2 * MIN_CHUNK,
+            chunk_count(ds.len()) >= 4,
             "several chunks: {} samples",
             ds.len()
         );
