@@ -45,6 +45,11 @@ impl SynergyParams {
     }
 }
 
+/// Features from which the DoFs' eigenproblems run in parallel: below it a DoF's power
+/// iterations (~10 µs at p = 27) cost less than handing it to another thread (measured:
+/// sequential is 0–6 % faster at 20k samples with p = 15 and 27).
+const PARALLEL_FROM_FEATURES: usize = 64;
+
 impl Method for SynergyParams {
     fn name(&self) -> &'static str {
         if self.k.is_some() {
@@ -57,11 +62,14 @@ impl Method for SynergyParams {
     fn fit(&self, data: &Dataset) -> Result<Mapping> {
         let f = Fitting::new(data, None)?;
         let (p, d) = (f.summary.p, f.summary.d);
-        // One leading eigenpair per DoF, in parallel.
-        let synergies: Vec<Synergy> = (0..d)
-            .into_par_iter()
-            .map(|j| self.extract(j, &f.interval(j), data))
-            .collect();
+        // One leading eigenpair per DoF, in parallel where they are large enough to pay
+        // for handing them to other threads.
+        let extract = |j: usize| self.extract(j, &f.interval(j), data);
+        let synergies: Vec<Synergy> = if p >= PARALLEL_FROM_FEATURES {
+            (0..d).into_par_iter().map(extract).collect()
+        } else {
+            (0..d).map(extract).collect()
+        };
         let mut w = Mat::zeros(d, p);
         for (j, syn) in synergies.iter().enumerate() {
             w.row_mut(j).copy_from_slice(&syn.coefficients);
@@ -174,5 +182,27 @@ mod tests {
         }
         // Oriented so that the activation rises with the command.
         assert!(reduced.synergies[0].coefficients[0] > 0.0);
+    }
+
+    /// With enough features to extract the synergies in parallel, each DoF still gets
+    /// its own: half the features follow roll and half pitch.
+    #[test]
+    fn synergies_of_many_features_stay_with_their_dofs() {
+        let half = PARALLEL_FROM_FEATURES / 2 + 1;
+        let mix: Vec<[f64; 2]> = (0..2 * half)
+            .map(|i| if i < half { [1.0, 0.0] } else { [0.0, 1.0] })
+            .collect();
+        let m = SynergyParams::full().fit(&mixed(&mix, 0.01)).unwrap();
+        for (j, s) in m.synergies.iter().enumerate() {
+            let own: f64 = s.coefficients[j * half..(j + 1) * half]
+                .iter()
+                .map(|c| c * c)
+                .sum();
+            assert!(
+                own > 0.999,
+                "DoF {j}: {own} of its synergy on its own features"
+            );
+            assert!(s.correlation > 0.99, "DoF {j}: {s:?}");
+        }
     }
 }
