@@ -576,6 +576,8 @@ fn bandwidth(mib: usize, repeats: usize) -> Value {
     })
 }
 
+/// `bomi-bench fma`: the best of `repeats` runs of `millions` × 10⁶ multiply-adds, on
+/// one thread and on each of the pool's threads at once.
 fn fma(millions: usize, repeats: usize) -> Value {
     let iterations = millions * 1_000_000 / peak::PER_ITERATION;
     let per_thread = (iterations * peak::PER_ITERATION) as f64;

@@ -37,13 +37,13 @@
 //! Performance: a file is read whole into memory and parsed in one pass, std only, with
 //! no allocation per cell and capacity reserved from the first row's length. A plain
 //! decimal in a numeric column (`-830.793884`) is parsed where it stands and its end
-//! checked against the delimiter, so that splitting and parsing are one scan; any other cell goes through the general splitter and
-//! [`str::parse::<f64>`] (the values are the same, bit for bit). Tables of more than a
-//! few MB are parsed and formatted by several threads (up to 16, by
-//! [`std::thread::available_parallelism`]), each taking a run of lines or rows; the
-//! result, and the error reported (the first in the file), are the same whatever the
-//! number of threads. Writing goes through a buffer,
-//! a block of rows at a time; it is not atomic (a failed write leaves a partial file).
+//! checked against the delimiter, so that splitting and parsing are one scan; any other
+//! cell goes through the general splitter and [`str::parse::<f64>`] (the values are the
+//! same, bit for bit). Tables of more than a few MB are parsed and formatted by several
+//! threads (up to 16, by [`std::thread::available_parallelism`]), each taking a run of
+//! lines or rows; the result, and the error reported (the first in the file), are the same
+//! whatever the number of threads. Writing goes through a buffer, a block of rows at a
+//! time; it is not atomic (a failed write leaves a partial file).
 
 use std::borrow::Cow;
 use std::fmt::Write as _;
