@@ -16,7 +16,6 @@
 
 mod gram;
 
-use std::collections::BTreeMap;
 use std::ops::Range;
 
 use rayon::prelude::*;
@@ -59,13 +58,11 @@ pub(crate) fn grouped_moments(
     let block_len = (BLOCK_BYTES / (8 * widest)).max(8) * widest;
     let partials: Vec<Partial> = starts
         .par_iter()
-        // The packing block is scratch, one per worker: it never carries values between
-        // chunks into a result (packing overwrites every column the kernel keeps).
         .map_init(
-            || vec![0.0; block_len],
-            |block, &start| {
+            || Scratch::new(block_len, &shift[p..]),
+            |scratch, &start| {
                 let mut part = Partial::new(&plans);
-                part.add_rows(ds, shift, start..(start + chunk).min(n), &group_of, block);
+                part.add_rows(ds, shift, start..(start + chunk).min(n), &group_of, scratch);
                 part
             },
         )
@@ -75,10 +72,60 @@ pub(crate) fn grouped_moments(
         total.merge(part);
     }
     let mut moments = vec![Moments::new(p + d); groups];
-    for ((g, commands), gram) in &total.grams {
+    for (g, commands, gram) in &total.grams {
         gram.spread_into(&mut moments[*g], p, commands, plans[commands.len()].width());
     }
     moments
+}
+
+/// One worker's scratch, reused over its chunks and runs so that the pass allocates
+/// nothing per run. It never carries values into a result: packing overwrites every
+/// column the kernel keeps, and the scan's buffers are cleared for each run.
+struct Scratch {
+    /// The packing block.
+    block: Vec<f64>,
+    /// The commands that vary in the current run, ascending.
+    commands: Vec<usize>,
+    /// The bits of the commands' shift, repeated for [`DIFFER_ROWS`] rows.
+    shift_bits: Vec<u64>,
+    /// Bits by which the current run's commands differ from their shift, by lane.
+    differs: Vec<u64>,
+}
+
+impl Scratch {
+    /// Scratch for a block of `block_len` values and commands shifted by `su`.
+    fn new(block_len: usize, su: &[f64]) -> Scratch {
+        let lanes = DIFFER_ROWS * su.len();
+        Scratch {
+            block: vec![0.0; block_len],
+            commands: Vec::with_capacity(su.len()),
+            shift_bits: su.iter().cycle().take(lanes).map(|s| s.to_bits()).collect(),
+            differs: vec![0; lanes],
+        }
+    }
+
+    /// Sets `commands` to the commands that differ from their shift on some sample of
+    /// `rows`. Compared bit for bit (so −0 differs from +0: a command kept needlessly
+    /// still gives exact sums), as integer OR over whole groups of rows so that it
+    /// vectorises.
+    fn find_varying_commands(&mut self, ds: &Dataset, rows: Range<usize>) {
+        let d = ds.n_dofs();
+        let lanes = self.differs.len();
+        self.differs.fill(0);
+        let mut steps = ds.u()[rows.start * d..rows.end * d].chunks_exact(lanes);
+        for step in &mut steps {
+            let lane = self.differs.iter_mut().zip(step).zip(&self.shift_bits);
+            lane.for_each(|((acc, &x), &s)| *acc |= x.to_bits() ^ s);
+        }
+        // The remainder is whole rows, so it lines up with the start of the lanes.
+        let lane = self.differs.iter_mut().zip(steps.remainder());
+        lane.zip(&self.shift_bits)
+            .for_each(|((acc, &x), &s)| *acc |= x.to_bits() ^ s);
+        let differs = &self.differs;
+        self.commands.clear();
+        self.commands
+            .extend((0..d).filter(|&k| differs.iter().skip(k).step_by(d).any(|&v| v != 0)));
+    }
 }
 
 /// The Gram matrix of packed rows (`width × width`, row-major), their column sums, and
@@ -128,20 +175,38 @@ impl Gram {
     }
 }
 
-/// The Gram matrices of one chunk, by (group, commands packed).
+/// The Gram matrices of one chunk, by (group, commands packed), in the order the chunk
+/// met them (a handful: a run's key recurs in every block of the run).
 #[derive(Debug, Clone)]
 struct Partial<'a> {
     /// Tile plans by number of commands packed.
     plans: &'a [TilePlan],
-    grams: BTreeMap<(usize, Vec<usize>), Gram>,
+    grams: Vec<(usize, Vec<usize>, Gram)>,
 }
 
 impl<'a> Partial<'a> {
     fn new(plans: &'a [TilePlan]) -> Partial<'a> {
         Partial {
             plans,
-            grams: BTreeMap::new(),
+            grams: Vec::new(),
         }
+    }
+
+    /// The Gram matrix of group `g` with `commands` packed, made empty if there is none.
+    fn gram(&mut self, g: usize, commands: &[usize]) -> &mut Gram {
+        let at = match self
+            .grams
+            .iter()
+            .position(|(h, c, _)| *h == g && c == commands)
+        {
+            Some(at) => at,
+            None => {
+                let width = self.plans[commands.len()].width();
+                self.grams.push((g, commands.to_vec(), Gram::new(width)));
+                self.grams.len() - 1
+            }
+        };
+        &mut self.grams[at].2
     }
 
     /// Accumulates the samples `rows` of `ds`, a run of one group at a time.
@@ -151,28 +216,23 @@ impl<'a> Partial<'a> {
         shift: &[f64],
         rows: Range<usize>,
         group_of: &impl Fn(usize) -> usize,
-        block: &mut [f64],
+        scratch: &mut Scratch,
     ) {
         let plans = self.plans;
         let mut start = rows.start;
         while start < rows.end {
             let g = group_of(start);
-            let mut end = start + 1;
-            while end < rows.end && group_of(end) == g {
-                end += 1;
-            }
-            let commands = varying_commands(ds, &shift[ds.n_features()..], start..end);
+            let end = run_end(start, rows.end, |i| group_of(i) == g);
+            scratch.find_varying_commands(ds, start..end);
+            let commands = &scratch.commands;
             let plan = &plans[commands.len()];
-            let (w, capacity) = (plan.width(), block.len() / plan.width());
-            let gram = self
-                .grams
-                .entry((g, commands.clone()))
-                .or_insert_with(|| Gram::new(w));
+            let (w, capacity) = (plan.width(), scratch.block.len() / plan.width());
+            let gram = self.gram(g, commands);
             for from in (start..end).step_by(capacity) {
                 let to = (from + capacity).min(end);
-                pack(ds, shift, from..to, &commands, block, w);
+                pack(ds, shift, from..to, commands, &mut scratch.block, w);
                 gram.n += to - from;
-                plan.add(&mut gram.c, &mut gram.sum, block, to - from);
+                plan.add(&mut gram.c, &mut gram.sum, &scratch.block, to - from);
             }
             start = end;
         }
@@ -180,45 +240,37 @@ impl<'a> Partial<'a> {
 
     /// Adds another chunk's Gram matrices.
     fn merge(&mut self, other: Partial) {
-        for (key, gram) in other.grams {
-            match self.grams.get_mut(&key) {
-                Some(mine) => mine.add(&gram),
-                None => {
-                    self.grams.insert(key, gram);
-                }
+        for (g, commands, gram) in other.grams {
+            match self
+                .grams
+                .iter_mut()
+                .find(|(h, c, _)| *h == g && *c == commands)
+            {
+                Some((_, _, mine)) => mine.add(&gram),
+                None => self.grams.push((g, commands, gram)),
             }
         }
     }
 }
 
-/// The commands (ascending) that differ from their shift `su` on some sample of `rows`.
-/// Compared bit for bit (so −0 differs from +0: a command kept needlessly still gives
-/// exact sums), as integer OR over whole groups of rows so that it vectorises.
-fn varying_commands(ds: &Dataset, su: &[f64], rows: Range<usize>) -> Vec<usize> {
-    /// Rows compared per step: the accumulator spans them, so no lane waits on itself.
-    const ROWS: usize = 4;
-    let d = su.len();
-    let shift: Vec<u64> = su
-        .iter()
-        .cycle()
-        .take(ROWS * d)
-        .map(|s| s.to_bits())
-        .collect();
-    let mut differs = vec![0u64; ROWS * d];
-    let mut steps = ds.u()[rows.start * d..rows.end * d].chunks_exact(ROWS * d);
-    for step in &mut steps {
-        for ((acc, &x), &s) in differs.iter_mut().zip(step).zip(&shift) {
-            *acc |= x.to_bits() ^ s;
-        }
+/// The end of the run that starts at sample `start`: the first sample after it for which
+/// `same` fails, or `limit`. Samples are tested eight at a time without a branch between
+/// them, so a long run costs little more than its comparisons.
+fn run_end(start: usize, limit: usize, same: impl Fn(usize) -> bool) -> usize {
+    const STEP: usize = 8;
+    let mut end = start + 1;
+    while end + STEP <= limit && (end..end + STEP).fold(true, |all, i| all & same(i)) {
+        end += STEP;
     }
-    // The remainder is whole rows, so it lines up with the start of `shift`.
-    for ((acc, &x), &s) in differs.iter_mut().zip(steps.remainder()).zip(&shift) {
-        *acc |= x.to_bits() ^ s;
+    while end < limit && same(end) {
+        end += 1;
     }
-    (0..d)
-        .filter(|&k| differs.iter().skip(k).step_by(d).any(|&v| v != 0))
-        .collect()
+    end
 }
+
+/// Rows [`Scratch::find_varying_commands`] compares per step: its lanes span them, so
+/// that no lane waits long on its own last update.
+const DIFFER_ROWS: usize = 16;
 
 /// Writes samples `rows` of `ds` into `block`'s `w`-wide rows as packed rows: x − shift,
 /// then the `commands` of u − shift (the padding after them is left as it is).
@@ -232,76 +284,97 @@ fn pack(
 ) {
     let (p, d) = (ds.n_features(), ds.n_dofs());
     let (sx, su) = shift.split_at(p);
-    let x = &ds.x()[rows.start * p..rows.end * p];
+    let samples = Samples {
+        x: &ds.x()[rows.start * p..rows.end * p],
+        sx,
+        u: &ds.u()[rows.start * d..rows.end * d],
+        su,
+        commands,
+    };
     let n = rows.len();
     assert!(
-        block.len() >= n * w && w >= p + commands.len(),
+        block.len() >= n * w
+            && w >= (p + commands.len()).next_multiple_of(4)
+            && commands.iter().all(|&k| k < d),
         "packing block shape"
     );
-    pack_features(x, sx, &mut block[..n * w], w);
-    let u = ds.u()[rows.start * d..rows.end * d].chunks_exact(d);
-    for (out, ur) in block.chunks_exact_mut(w).zip(u) {
-        for (o, &k) in out[p..].iter_mut().zip(commands) {
-            *o = ur[k] - su[k];
-        }
-    }
-}
-
-/// Writes the rows of `x` (each `sx.len()` long) minus `sx` into the first columns of
-/// `block`'s `w`-wide rows; the columns after them up to the next multiple of 4 may be
-/// overwritten with zeros.
-fn pack_features(x: &[f64], sx: &[f64], block: &mut [f64], w: usize) {
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") && w >= sx.len().next_multiple_of(4) {
-        // SAFETY: the processor has AVX2 (checked just above) and each block row holds
-        // the feature columns rounded up to a multiple of 4 (checked beside it).
-        unsafe { pack_features_avx2(x, sx, block, w) };
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the processor has AVX2 (checked just above), and each block row holds
+        // the packed columns rounded up to a multiple of 4 (asserted above).
+        unsafe { pack_avx2(&samples, &mut block[..n * w], w) };
         return;
     }
-    pack_features_portable(x, sx, block, w);
+    pack_portable(&samples, &mut block[..n * w], w);
 }
 
-/// [`pack_features`] one value at a time.
-fn pack_features_portable(x: &[f64], sx: &[f64], block: &mut [f64], w: usize) {
-    let p = sx.len();
-    for (out, xr) in block.chunks_exact_mut(w).zip(x.chunks_exact(p)) {
-        for ((o, &v), &s) in out.iter_mut().zip(xr).zip(sx) {
-            *o = v - s;
+/// Consecutive samples to pack: their features and commands, row-major, with the shifts
+/// of both, and the commands packed (indices into a row of `u`, each below `su.len()`).
+struct Samples<'a> {
+    x: &'a [f64],
+    sx: &'a [f64],
+    u: &'a [f64],
+    su: &'a [f64],
+    commands: &'a [usize],
+}
+
+/// [`pack`] one value at a time: each of `block`'s `w`-wide rows gets a sample's x − sx,
+/// then its packed commands minus their shift.
+fn pack_portable(s: &Samples, block: &mut [f64], w: usize) {
+    let (p, d) = (s.sx.len(), s.su.len());
+    let rows = s.x.chunks_exact(p).zip(s.u.chunks_exact(d));
+    for (out, (xr, ur)) in block.chunks_exact_mut(w).zip(rows) {
+        for ((o, &v), &sv) in out.iter_mut().zip(xr).zip(s.sx) {
+            *o = v - sv;
+        }
+        for (o, &k) in out[p..].iter_mut().zip(s.commands) {
+            *o = ur[k] - s.su[k];
         }
     }
 }
 
-/// [`pack_features`] four columns at a time; a row's last partial group of four is read
-/// with a mask, so no load leaves the row.
+/// [`pack_portable`] with the features four columns at a time; a row's last partial
+/// group of four is read with a mask, so no load leaves the row, and its lanes past the
+/// features are written as zeros before the commands are.
 ///
 /// # Safety
-/// AVX2 must be available and `w ≥ p` rounded up to a multiple of 4.
+/// AVX2 must be available, `w` ≥ the packed columns rounded up to a multiple of 4, and
+/// every packed command below `s.su.len()`.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn pack_features_avx2(x: &[f64], sx: &[f64], block: &mut [f64], w: usize) {
+unsafe fn pack_avx2(s: &Samples, block: &mut [f64], w: usize) {
     use std::arch::x86_64::*;
-    let p = sx.len();
+    let (p, d) = (s.sx.len(), s.su.len());
     let (whole, tail) = (p - p % 4, p % 4);
-    let rows = (x.len() / p).min(block.len() / w);
+    let rows = (s.x.len() / p).min(s.u.len() / d).min(block.len() / w);
     // Lanes below `tail` set (the sign bit selects a lane).
     let lanes: [i64; 4] = std::array::from_fn(|l| if l < tail { -1 } else { 0 });
-    // SAFETY: every load is inside row r of `x` or inside `sx` (the tail's under the
-    // mask), every store inside row r of `block`, which is at least round4(p) wide.
+    let (sx, su) = (s.sx.as_ptr(), s.su.as_ptr());
+    // SAFETY: every load is inside row r of `x` or `u`, or inside `sx` (the tail's under
+    // the mask) or `su`; every store inside row r of `block`, which is at least
+    // round4(p + commands) wide.
     unsafe {
         let mask = _mm256_loadu_si256(lanes.as_ptr().cast());
-        let shift_tail = _mm256_maskload_pd(sx.as_ptr().add(whole), mask);
+        let shift_tail = _mm256_maskload_pd(sx.add(whole), mask);
         for r in 0..rows {
-            let (src, dst) = (x.as_ptr().add(r * p), block.as_mut_ptr().add(r * w));
+            let (src, dst) = (s.x.as_ptr().add(r * p), block.as_mut_ptr().add(r * w));
             for c in (0..whole).step_by(4) {
-                let v = _mm256_sub_pd(
-                    _mm256_loadu_pd(src.add(c)),
-                    _mm256_loadu_pd(sx.as_ptr().add(c)),
-                );
+                let v = _mm256_sub_pd(_mm256_loadu_pd(src.add(c)), _mm256_loadu_pd(sx.add(c)));
                 _mm256_storeu_pd(dst.add(c), v);
             }
             if tail > 0 {
                 let v = _mm256_maskload_pd(src.add(whole), mask);
                 _mm256_storeu_pd(dst.add(whole), _mm256_sub_pd(v, shift_tail));
+            }
+        }
+        // The commands after all the features, a column at a time: written row by row
+        // among the vector stores, they measured slower.
+        for (i, &k) in s.commands.iter().enumerate() {
+            let (mut src, mut dst) = (s.u.as_ptr().add(k), block.as_mut_ptr().add(p + i));
+            let shift = *su.add(k);
+            for _ in 0..rows {
+                *dst = *src - shift;
+                (src, dst) = (src.add(d), dst.add(w));
             }
         }
     }
@@ -390,28 +463,51 @@ mod tests {
         }
     }
 
-    /// Both packing paths write x − shift into each row's first p columns, for every
-    /// remainder of p modulo 4, and leave the columns from round4(p) on alone.
+    /// Both packing paths write x − shift into each row's first p columns and the packed
+    /// commands of u − shift after them, for every remainder of p + commands modulo 4,
+    /// and leave the columns from round4(p + commands) on alone.
     #[test]
-    fn packed_features_are_shifted_rows() {
+    fn packed_rows_are_shifted_samples() {
         let mut rng = Rng::new(3);
+        let d = 3;
         for p in 1..=9usize {
-            let w = p.next_multiple_of(4) + 4;
-            let rows = 5;
-            let x: Vec<f64> = (0..rows * p).map(|_| rng.normal()).collect();
-            let sx: Vec<f64> = (0..p).map(|_| rng.normal()).collect();
-            let mut fast = vec![7.0; rows * w];
-            pack_features(&x, &sx, &mut fast, w);
-            let mut portable = vec![7.0; rows * w];
-            pack_features_portable(&x, &sx, &mut portable, w);
-            for r in 0..rows {
-                for c in 0..p {
-                    let want = x[r * p + c] - sx[c];
-                    assert_eq!(fast[r * w + c], want, "p {p}, ({r}, {c})");
-                    assert_eq!(portable[r * w + c], want, "p {p}, ({r}, {c})");
+            for commands in [&[][..], &[1], &[0, 2]] {
+                let packed = p + commands.len();
+                let w = packed.next_multiple_of(4) + 4;
+                let rows = 5;
+                let normals = |k: usize, rng: &mut Rng| (0..k).map(|_| rng.normal()).collect();
+                let (x, u): (Vec<f64>, Vec<f64>) =
+                    (normals(rows * p, &mut rng), normals(rows * d, &mut rng));
+                let (sx, su): (Vec<f64>, Vec<f64>) = (normals(p, &mut rng), normals(d, &mut rng));
+                let samples = Samples {
+                    x: &x,
+                    sx: &sx,
+                    u: &u,
+                    su: &su,
+                    commands,
+                };
+                let mut portable = vec![7.0; rows * w];
+                pack_portable(&samples, &mut portable, w);
+                let mut outputs = vec![portable];
+                #[cfg(target_arch = "x86_64")]
+                if std::arch::is_x86_feature_detected!("avx2") {
+                    let mut fast = vec![7.0; rows * w];
+                    // SAFETY: AVX2 is there, and w and the commands are as it needs.
+                    unsafe { pack_avx2(&samples, &mut fast, w) };
+                    outputs.push(fast);
                 }
-                for c in p.next_multiple_of(4)..w {
-                    assert_eq!(fast[r * w + c], 7.0, "p {p}, ({r}, {c})");
+                for out in &outputs {
+                    for r in 0..rows {
+                        let want = (0..p)
+                            .map(|c| x[r * p + c] - sx[c])
+                            .chain(commands.iter().map(|&k| u[r * d + k] - su[k]));
+                        for (c, want) in want.enumerate() {
+                            assert_eq!(out[r * w + c], want, "p {p}, {commands:?}, ({r}, {c})");
+                        }
+                        for c in packed.next_multiple_of(4)..w {
+                            assert_eq!(out[r * w + c], 7.0, "p {p}, {commands:?}, ({r}, {c})");
+                        }
+                    }
                 }
             }
         }
@@ -438,6 +534,13 @@ mod tests {
         }
     }
 
+    /// The commands that vary over `rows` of `ds`, shifted by `su`.
+    fn varying_commands(ds: &Dataset, su: &[f64], rows: Range<usize>) -> Vec<usize> {
+        let mut scratch = Scratch::new(8, su);
+        scratch.find_varying_commands(ds, rows);
+        scratch.commands
+    }
+
     /// A command varies in a run when some sample differs from its shift.
     #[test]
     fn varying_commands_are_those_off_their_shift() {
@@ -455,15 +558,16 @@ mod tests {
         assert_eq!(varying_commands(&ds, &su, run(Some(0))), vec![0]);
         assert_eq!(varying_commands(&ds, &su, run(Some(1))), vec![1]);
         assert_eq!(varying_commands(&ds, &[1.0, 0.0], run(None)), vec![0]);
-        // A command off its shift only on the last sample, after a whole number of steps
-        // of four rows and in the remainder after them.
+        // A command off its shift only on the last sample: in the remainder after no or
+        // a whole step of rows, and at the end of a whole step.
         // (A DoF 0 sample leads, as a dataset needs every DoF's manoeuvres.)
         let moving = |j: usize| run(Some(j)).find(|&i| ds.u_row(i)[j] != 0.0).unwrap();
-        for len in [5, 8] {
+        for len in [5, DIFFER_ROWS, DIFFER_ROWS + 1, 2 * DIFFER_ROWS + 3] {
             let (a, b) = (moving(0), moving(1));
             let mut rows = vec![a];
             rows.extend((a..b).filter(|&i| phases[i].dof().is_none()).take(len - 1));
             rows.push(b);
+            assert_eq!(rows.len(), len + 1, "enough rests between the two");
             let last_moves = ds.select_rows(&rows).unwrap();
             assert_eq!(
                 varying_commands(&last_moves, &su, 1..len + 1),
@@ -471,6 +575,23 @@ mod tests {
                 "{len} rows"
             );
             assert!(varying_commands(&last_moves, &su, 1..len).is_empty());
+        }
+    }
+
+    /// A run ends at the first sample of another group, or at the limit, whatever the
+    /// run's length against the scan's steps of eight.
+    #[test]
+    fn runs_end_at_the_first_other_group() {
+        let mut rng = Rng::new(5);
+        let groups: Vec<usize> = (0..400).map(|_| usize::from(rng.normal() > 1.2)).collect();
+        for start in 0..groups.len() {
+            for limit in [start + 1, (start + 9).min(400), 400] {
+                let naive = (start + 1..limit)
+                    .find(|&i| groups[i] != groups[start])
+                    .unwrap_or(limit);
+                let same = |i: usize| groups[i] == groups[start];
+                assert_eq!(run_end(start, limit, same), naive, "{start}..{limit}");
+            }
         }
     }
 
