@@ -177,7 +177,15 @@ pub const GRAM_RCOND: f64 = 1e-12;
 /// (eigenvalues below `GRAM_RCOND · λ_max` are treated as zero). For normal equations
 /// `g = XᵀX`, `rhs = XᵀY` this is the minimum-norm least-squares solution, as
 /// `numpy.linalg.lstsq` gives.
+///
+/// Where a Cholesky factorisation proves `g` well conditioned (see
+/// [`WELL_CONDITIONED_MARGIN`]), no eigenvalue is near the cutoff, so the pseudo-inverse
+/// is the inverse and the factorisation solves the system without the eigendecomposition.
 pub fn solve_psd_min_norm(g: &Mat, rhs: &Mat) -> Mat {
+    let positive_root = |s: f64| (s > 0.0).then(|| s.sqrt());
+    if let Some(l) = cholesky(g, 0.0, positive_root).filter(|l| certified_well_conditioned(g, l)) {
+        return cholesky_solve(&l, rhs);
+    }
     let eig = sym_eigen(g);
     let p = g.rows;
     let d = rhs.cols;
@@ -200,9 +208,45 @@ pub fn solve_psd_min_norm(g: &Mat, rhs: &Mat) -> Mat {
     out
 }
 
+/// How far inside the cutoff [`solve_psd_min_norm`] wants a matrix before it skips the
+/// eigendecomposition: the smallest eigenvalue must be proven above
+/// `WELL_CONDITIONED_MARGIN · GRAM_RCOND · λ_max`, i.e. the condition number below 10⁹.
+/// The margin keeps the factorisation's own rounding (relative ~p·ε of λ_max) far from
+/// deciding which path is taken.
+pub const WELL_CONDITIONED_MARGIN: f64 = 1e3;
+
+/// Whether the Cholesky factor `l` of `g` proves every eigenvalue of `g` above the
+/// margin: λ_max ≤ trace(g) and λ_min ≥ 1 / trace(g⁻¹) = 1 / ‖L⁻¹‖²_F, so
+/// `trace(g) · ‖L⁻¹‖²_F` bounds the condition number from above.
+fn certified_well_conditioned(g: &Mat, l: &Mat) -> bool {
+    let p = g.rows;
+    let trace: f64 = (0..p).map(|i| g[(i, i)]).sum();
+    // ‖L⁻¹‖²_F column by column: solve L y = e_j by forward substitution.
+    let mut inverse_norm2 = 0.0;
+    let mut y = vec![0.0; p];
+    for j in 0..p {
+        y.fill(0.0);
+        for i in j..p {
+            let s = if i == j { 1.0 } else { 0.0 } - dot(&l.row(i)[j..i], &y[j..i]);
+            y[i] = s / l[(i, i)];
+            inverse_norm2 += y[i] * y[i];
+        }
+    }
+    let bound = trace * inverse_norm2;
+    bound.is_finite() && bound * WELL_CONDITIONED_MARGIN * GRAM_RCOND < 1.0
+}
+
 /// Solves `(g + alpha I) w = rhs` for a symmetric positive semi-definite `g` and
-/// `alpha > 0` by Cholesky factorisation.
+/// `alpha > 0` by Cholesky factorisation (each pivot clamped to the smallest positive
+/// number, so that a numerically singular `g + alpha I` still factors).
 pub fn solve_ridge(g: &Mat, alpha: f64, rhs: &Mat) -> Mat {
+    let l = cholesky(g, alpha, |s| Some(s.max(f64::MIN_POSITIVE).sqrt()));
+    cholesky_solve(&l.expect("clamped pivots are positive"), rhs)
+}
+
+/// The lower Cholesky factor of `g + alpha I` (only g's upper triangle is read), each of
+/// its diagonal entries made from the pivot by `root`; `None` where `root` refuses one.
+fn cholesky(g: &Mat, alpha: f64, root: impl Fn(f64) -> Option<f64>) -> Option<Mat> {
     let p = g.rows;
     let mut l = Mat::zeros(p, p);
     for i in 0..p {
@@ -212,12 +256,18 @@ pub fn solve_ridge(g: &Mat, alpha: f64, rhs: &Mat) -> Mat {
                 s -= l[(i, k)] * l[(j, k)];
             }
             if i == j {
-                l[(i, i)] = s.max(f64::MIN_POSITIVE).sqrt();
+                l[(i, i)] = root(s)?;
             } else {
                 l[(i, j)] = s / l[(j, j)];
             }
         }
     }
+    Some(l)
+}
+
+/// Solves `L Lᵀ w = rhs` for a lower-triangular `l` (p × p) and `rhs` (p × d).
+fn cholesky_solve(l: &Mat, rhs: &Mat) -> Mat {
+    let p = l.rows;
     let mut out = rhs.clone();
     for c in 0..rhs.cols {
         for i in 0..p {
@@ -409,6 +459,57 @@ mod tests {
         }
         let w = solve_psd_min_norm(&g, &r);
         assert!(close(w[(0, 0)], 1.0, 1e-12) && close(w[(1, 0)], 1.0, 1e-12));
+    }
+
+    /// The pseudo-inverse solution by its definition, through the eigendecomposition.
+    fn pseudo_inverse_solution(g: &Mat, rhs: &Mat) -> Mat {
+        let eig = sym_eigen(g);
+        let cutoff = GRAM_RCOND * eig.values[0];
+        let mut out = Mat::zeros(g.rows, rhs.cols);
+        for (k, &lam) in eig.values.iter().enumerate().filter(|(_, &l)| l > cutoff) {
+            for c in 0..rhs.cols {
+                let proj: f64 = (0..g.rows).map(|r| eig.vectors[(r, k)] * rhs[(r, c)]).sum();
+                for r in 0..g.rows {
+                    out[(r, c)] += proj / lam * eig.vectors[(r, k)];
+                }
+            }
+        }
+        out
+    }
+
+    /// A Gram matrix with eigenvalues 1 and `small` (and 0.5 between), rotated.
+    fn gram_with_spread(small: f64) -> Mat {
+        let (c, s) = (0.6, 0.8);
+        let rot = Mat::from_vec(3, 3, vec![c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0]);
+        let mut diag = Mat::zeros(3, 3);
+        for (i, v) in [1.0, small, 0.5].into_iter().enumerate() {
+            diag[(i, i)] = v;
+        }
+        rot.matmul(&diag).matmul(&rot.transpose())
+    }
+
+    /// The condition-number certificate accepts a matrix well inside 10⁹ and refuses one
+    /// past it, and either way the solution is the pseudo-inverse one.
+    #[test]
+    fn well_conditioned_systems_skip_the_eigendecomposition_and_agree() {
+        let rhs = Mat::from_vec(3, 2, vec![1.0, -2.0, 0.5, 3.0, -1.5, 0.25]);
+        let positive_root = |s: f64| (s > 0.0).then(|| s.sqrt());
+        for (small, certified) in [(1e-2, true), (1e-7, true), (1e-10, false), (1e-14, false)] {
+            let g = gram_with_spread(small);
+            let l = cholesky(&g, 0.0, positive_root);
+            let proven = l
+                .as_ref()
+                .is_some_and(|l| certified_well_conditioned(&g, l));
+            assert_eq!(proven, certified, "smallest eigenvalue {small}");
+            let (got, want) = (
+                solve_psd_min_norm(&g, &rhs),
+                pseudo_inverse_solution(&g, &rhs),
+            );
+            let scale = want.as_slice().iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            for (a, b) in got.as_slice().iter().zip(want.as_slice()) {
+                assert!((a - b).abs() <= 1e-9 * scale, "{small}: {a} vs {b}");
+            }
+        }
     }
 
     #[test]
