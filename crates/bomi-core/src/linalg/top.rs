@@ -33,12 +33,12 @@ pub struct TopEigen {
 pub fn top_eigen(a: &Mat) -> TopEigen {
     assert_eq!(a.rows, a.cols, "top_eigen needs a square matrix");
     let n = a.rows;
-    let full: Vec<f64> = (0..n * n)
-        .map(|k| {
-            let (i, j) = (k / n, k % n);
-            a[(i.min(j), i.max(j))]
-        })
-        .collect();
+    let mut full = vec![0.0; n * n];
+    for (i, row) in full.chunks_exact_mut(n).enumerate() {
+        for (j, v) in row.iter_mut().enumerate() {
+            *v = a[(i.min(j), i.max(j))];
+        }
+    }
     let found = power_iterations(&full, n).unwrap_or_else(|| {
         let e = sym_eigen(a);
         let vector = (0..n).map(|r| e.vectors[(r, 0)]).collect();
@@ -70,8 +70,12 @@ fn power_iterations(a: &[f64], n: usize) -> Option<(f64, Vec<f64>)> {
     let mut v: Vec<f64> = (0..n).map(|i| a[i * n + start] / norm).collect();
     let mut av = vec![0.0; n];
     for _ in 0..MAX_ITERATIONS {
-        for (out, row) in av.iter_mut().zip(a.chunks_exact(n)) {
-            *out = dot(row, &v);
+        // A v as a sum of a's rows (a is symmetric): each lane adds in the same order as
+        // a dot product with its row would, but the lanes are independent, so it
+        // vectorises where a dot product waits on each addition.
+        av.fill(0.0);
+        for (row, &vj) in a.chunks_exact(n).zip(&v) {
+            av.iter_mut().zip(row).for_each(|(out, &x)| *out += x * vj);
         }
         let rho = dot(&v, &av);
         let residual = av

@@ -121,10 +121,13 @@ impl Scratch {
         let lane = self.differs.iter_mut().zip(steps.remainder());
         lane.zip(&self.shift_bits)
             .for_each(|((acc, &x), &s)| *acc |= x.to_bits() ^ s);
-        let differs = &self.differs;
+        // Fold the rows' lanes into the first row's: lane k is then command k.
+        let (first, rest) = self.differs.split_at_mut(d);
+        for row in rest.chunks_exact(d) {
+            first.iter_mut().zip(row).for_each(|(a, &b)| *a |= b);
+        }
         self.commands.clear();
-        self.commands
-            .extend((0..d).filter(|&k| differs.iter().skip(k).step_by(d).any(|&v| v != 0)));
+        self.commands.extend((0..d).filter(|&k| first[k] != 0));
     }
 }
 
