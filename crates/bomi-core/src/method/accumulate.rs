@@ -195,20 +195,20 @@ impl<'a> Partial<'a> {
         }
     }
 
-    /// The Gram matrix of group `g` with `commands` packed, made empty if there is none.
-    fn gram(&mut self, g: usize, commands: &[usize]) -> &mut Gram {
-        let at = match self
-            .grams
+    /// Where the Gram matrix of group `g` with `commands` packed is, if there is one.
+    fn position(&self, g: usize, commands: &[usize]) -> Option<usize> {
+        self.grams
             .iter()
             .position(|(h, c, _)| *h == g && c == commands)
-        {
-            Some(at) => at,
-            None => {
-                let width = self.plans[commands.len()].width();
-                self.grams.push((g, commands.to_vec(), Gram::new(width)));
-                self.grams.len() - 1
-            }
-        };
+    }
+
+    /// The Gram matrix of group `g` with `commands` packed, made empty if there is none.
+    fn gram(&mut self, g: usize, commands: &[usize]) -> &mut Gram {
+        let at = self.position(g, commands).unwrap_or_else(|| {
+            let width = self.plans[commands.len()].width();
+            self.grams.push((g, commands.to_vec(), Gram::new(width)));
+            self.grams.len() - 1
+        });
         &mut self.grams[at].2
     }
 
@@ -244,12 +244,8 @@ impl<'a> Partial<'a> {
     /// Adds another chunk's Gram matrices.
     fn merge(&mut self, other: Partial) {
         for (g, commands, gram) in other.grams {
-            match self
-                .grams
-                .iter_mut()
-                .find(|(h, c, _)| *h == g && *c == commands)
-            {
-                Some((_, _, mine)) => mine.add(&gram),
+            match self.position(g, &commands) {
+                Some(at) => self.grams[at].2.add(&gram),
                 None => self.grams.push((g, commands, gram)),
             }
         }
