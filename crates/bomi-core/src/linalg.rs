@@ -182,10 +182,15 @@ pub const GRAM_RCOND: f64 = 1e-12;
 /// [`WELL_CONDITIONED_MARGIN`]), no eigenvalue is near the cutoff, so the pseudo-inverse
 /// is the inverse and the factorisation solves the system without the eigendecomposition.
 pub fn solve_psd_min_norm(g: &Mat, rhs: &Mat) -> Mat {
-    let positive_root = |s: f64| (s > 0.0).then(|| s.sqrt());
-    if let Some(l) = cholesky(g, 0.0, positive_root).filter(|l| certified_well_conditioned(g, l)) {
-        return cholesky_solve(&l, rhs);
+    match cholesky(g, 0.0, positive_root) {
+        Some(l) if certified_well_conditioned(g, &l) => cholesky_solve(&l, rhs),
+        _ => pseudo_inverse_solve(g, rhs),
     }
+}
+
+/// `g⁺ rhs` through the eigendecomposition of `g`, eigenvalues below
+/// `GRAM_RCOND · λ_max` treated as zero.
+fn pseudo_inverse_solve(g: &Mat, rhs: &Mat) -> Mat {
     let eig = sym_eigen(g);
     let p = g.rows;
     let d = rhs.cols;
@@ -242,6 +247,11 @@ fn certified_well_conditioned(g: &Mat, l: &Mat) -> bool {
 pub fn solve_ridge(g: &Mat, alpha: f64, rhs: &Mat) -> Mat {
     let l = cholesky(g, alpha, |s| Some(s.max(f64::MIN_POSITIVE).sqrt()));
     cholesky_solve(&l.expect("clamped pivots are positive"), rhs)
+}
+
+/// The square root of a positive pivot; `None` for any other.
+fn positive_root(s: f64) -> Option<f64> {
+    (s > 0.0).then(|| s.sqrt())
 }
 
 /// The lower Cholesky factor of `g + alpha I` (only g's upper triangle is read), each of
@@ -461,22 +471,6 @@ mod tests {
         assert!(close(w[(0, 0)], 1.0, 1e-12) && close(w[(1, 0)], 1.0, 1e-12));
     }
 
-    /// The pseudo-inverse solution by its definition, through the eigendecomposition.
-    fn pseudo_inverse_solution(g: &Mat, rhs: &Mat) -> Mat {
-        let eig = sym_eigen(g);
-        let cutoff = GRAM_RCOND * eig.values[0];
-        let mut out = Mat::zeros(g.rows, rhs.cols);
-        for (k, &lam) in eig.values.iter().enumerate().filter(|(_, &l)| l > cutoff) {
-            for c in 0..rhs.cols {
-                let proj: f64 = (0..g.rows).map(|r| eig.vectors[(r, k)] * rhs[(r, c)]).sum();
-                for r in 0..g.rows {
-                    out[(r, c)] += proj / lam * eig.vectors[(r, k)];
-                }
-            }
-        }
-        out
-    }
-
     /// A Gram matrix with eigenvalues 1 and `small` (and 0.5 between), rotated.
     fn gram_with_spread(small: f64) -> Mat {
         let (c, s) = (0.6, 0.8);
@@ -489,11 +483,11 @@ mod tests {
     }
 
     /// The condition-number certificate accepts a matrix well inside 10⁹ and refuses one
-    /// past it, and either way the solution is the pseudo-inverse one.
+    /// past it, and either way the solution is the eigendecomposition's pseudo-inverse
+    /// one (to rounding where the Cholesky path is taken, exactly where it is not).
     #[test]
     fn well_conditioned_systems_skip_the_eigendecomposition_and_agree() {
         let rhs = Mat::from_vec(3, 2, vec![1.0, -2.0, 0.5, 3.0, -1.5, 0.25]);
-        let positive_root = |s: f64| (s > 0.0).then(|| s.sqrt());
         for (small, certified) in [(1e-2, true), (1e-7, true), (1e-10, false), (1e-14, false)] {
             let g = gram_with_spread(small);
             let l = cholesky(&g, 0.0, positive_root);
@@ -501,10 +495,7 @@ mod tests {
                 .as_ref()
                 .is_some_and(|l| certified_well_conditioned(&g, l));
             assert_eq!(proven, certified, "smallest eigenvalue {small}");
-            let (got, want) = (
-                solve_psd_min_norm(&g, &rhs),
-                pseudo_inverse_solution(&g, &rhs),
-            );
+            let (got, want) = (solve_psd_min_norm(&g, &rhs), pseudo_inverse_solve(&g, &rhs));
             let scale = want.as_slice().iter().fold(0.0f64, |m, v| m.max(v.abs()));
             for (a, b) in got.as_slice().iter().zip(want.as_slice()) {
                 assert!((a - b).abs() <= 1e-9 * scale, "{small}: {a} vs {b}");
