@@ -70,12 +70,8 @@ fn power_iterations(a: &[f64], n: usize) -> Option<(f64, Vec<f64>)> {
     let mut v: Vec<f64> = (0..n).map(|i| a[i * n + start] / norm).collect();
     let mut av = vec![0.0; n];
     for _ in 0..MAX_ITERATIONS {
-        // A v as a sum of a's rows (a is symmetric): each lane adds in the same order as
-        // a dot product with its row would, but the lanes are independent, so it
-        // vectorises where a dot product waits on each addition.
-        av.fill(0.0);
-        for (row, &vj) in a.chunks_exact(n).zip(&v) {
-            av.iter_mut().zip(row).for_each(|(out, &x)| *out += x * vj);
+        for (out, row) in av.iter_mut().zip(a.chunks_exact(n)) {
+            *out = dot(row, &v);
         }
         let rho = dot(&v, &av);
         let residual = av

@@ -272,7 +272,8 @@ fn run_end(start: usize, limit: usize, same: impl Fn(usize) -> bool) -> usize {
 const DIFFER_ROWS: usize = 16;
 
 /// Writes samples `rows` of `ds` into `block`'s `w`-wide rows as packed rows: x − shift,
-/// then the `commands` of u − shift (the padding after them is left as it is).
+/// then the `commands` of u − shift. The padding after them is never read into a kept
+/// sum: it is left as it is, or zeroed up to round4(p).
 fn pack(
     ds: &Dataset,
     shift: &[f64],
